@@ -1,0 +1,137 @@
+//! The body of `ctl.bin`: what a controller was designed for, its schedule and its limits.
+//!
+//! The file format around it (header, CRC-32C, postcard) lives in `format.rs`; the checks in
+//! `validate.rs`. All matrices are row-major [`Mat`]s; vectors are plain `Vec<f64>`.
+
+use serde::{Deserialize, Serialize};
+
+/// A dense row-major matrix as stored in the artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mat {
+    pub rows: usize,
+    pub cols: usize,
+    /// `rows * cols` entries, row after row.
+    pub data: Vec<f64>,
+}
+
+impl Mat {
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Mat { rows, cols, data: vec![0.0; rows * cols] }
+    }
+    pub fn get(&self, r: usize, c: usize) -> f64 {
+        self.data[r * self.cols + c]
+    }
+}
+
+/// A named signal with its unit (`"rad"`, `"rad/s"`, `"V"`, `"1"` for strain).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Signal {
+    pub name: String,
+    pub unit: String,
+}
+
+/// Which quantity a schedule axis runs over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AxisVar {
+    /// Shoulder angle θ_b1 (matters only through gravity, vertical mounting).
+    Theta1,
+    /// Elbow angle θ_b2 (2DOF).
+    Theta2,
+    /// Payload mass m_p at the tip, kg.
+    Payload,
+}
+
+impl AxisVar {
+    pub fn name(self) -> &'static str {
+        match self {
+            AxisVar::Theta1 => "theta_b1",
+            AxisVar::Theta2 => "theta_b2",
+            AxisVar::Payload => "payload",
+        }
+    }
+}
+
+/// One schedule axis: a strictly increasing grid of its variable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub var: AxisVar,
+    pub grid: Vec<f64>,
+}
+
+/// The controller at one grid point.
+///
+/// Dimensions: n states, m inputs, p measurements, c controlled positions (one per joint); the
+/// controlled outputs `c_c` stack positions then velocities (2c rows). `k_z` is m×c (zero columns
+/// when integral action is off: c_z = 0).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridPoint {
+    /// The value of each axis at this point, in axis order.
+    pub at: Vec<f64>,
+    pub a_d: Mat,
+    pub b_d: Mat,
+    pub c_m: Mat,
+    pub c_c: Mat,
+    /// Kalman data-update gain: x̂(t|t) = x̂(t|t−1) + k_est·(y − y0 − c_m·(x̂(t|t−1) − x0)), n×p.
+    pub k_est: Mat,
+    /// State feedback, m×n.
+    pub k_c: Mat,
+    /// Integral gain, m×c_z.
+    pub k_z: Mat,
+    /// Operating point: state, input and the measurements there.
+    pub x0: Vec<f64>,
+    pub u0: Vec<f64>,
+    pub y0: Vec<f64>,
+    /// Reference feed-forward: the equilibrium that puts the controlled positions at r is
+    /// x_ref = x0 + n_x·(r − r0), u_ref = u0 + n_u·(r − r0), with r0 = c_p·x0 (n×c and m×c).
+    pub n_x: Mat,
+    pub n_u: Mat,
+    /// Spectral radius of the closed loop (plant, estimator and feedback) at this point.
+    pub rho: f64,
+}
+
+/// Limits the runtime enforces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    /// DAC voltage range per input, V.
+    pub u_min: Vec<f64>,
+    pub u_max: Vec<f64>,
+    /// Joint range per joint, rad (reference and measured angle).
+    pub joint_min: Vec<f64>,
+    pub joint_max: Vec<f64>,
+    /// Maximum reference rate per joint, rad/s.
+    pub rate_max: Vec<f64>,
+    /// Plausible range of every measurement, in its unit; outside it a sample is a fault.
+    pub y_min: Vec<f64>,
+    pub y_max: Vec<f64>,
+}
+
+/// What the controller was designed for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub rig: String,
+    /// Hex digest of the rig and design configuration text.
+    pub config_digest: String,
+    pub tool_version: String,
+}
+
+/// The whole body of `ctl.bin`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Artifact {
+    pub provenance: Provenance,
+    /// Sampling period, s.
+    pub ts: f64,
+    pub states: Vec<String>,
+    pub inputs: Vec<Signal>,
+    pub measurements: Vec<Signal>,
+    /// Controlled outputs: each joint's tip angle, then their velocities.
+    pub controlled: Vec<Signal>,
+    /// Which measurement carries each joint's angle (for the schedule and joint limits).
+    pub joint_angle_measurement: Vec<usize>,
+    pub integral: bool,
+    /// 1 to 3 axes; `points` are ordered row-major over them (the last axis varies fastest).
+    pub axes: Vec<Axis>,
+    pub points: Vec<GridPoint>,
+    pub limits: Limits,
+    /// The worst closed-loop spectral radius over grid points and midpoints (the certificate).
+    pub worst_rho: f64,
+}

@@ -1,0 +1,3 @@
+//! The real-time daemon of flexarm.
+
+pub mod io;
