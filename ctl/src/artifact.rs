@@ -16,10 +16,37 @@ pub struct Mat {
 
 impl Mat {
     pub fn zeros(rows: usize, cols: usize) -> Self {
-        Mat { rows, cols, data: vec![0.0; rows * cols] }
+        Mat {
+            rows,
+            cols,
+            data: vec![0.0; rows * cols],
+        }
     }
     pub fn get(&self, r: usize, c: usize) -> f64 {
         self.data[r * self.cols + c]
+    }
+
+    /// Build from row-major nested rows (all rows must have the same length).
+    pub fn from_rows(rows: &[&[f64]]) -> Mat {
+        let cols = rows.first().map_or(0, |r| r.len());
+        Mat {
+            rows: rows.len(),
+            cols,
+            data: rows.iter().flat_map(|r| r.iter().copied()).collect(),
+        }
+    }
+
+    /// `s·I` of size n.
+    pub fn scaled_identity(n: usize, s: f64) -> Mat {
+        let mut a = Mat::zeros(n, n);
+        for i in 0..n {
+            a.data[i * n + i] = s;
+        }
+        a
+    }
+
+    pub fn set(&mut self, r: usize, c: usize, v: f64) {
+        self.data[r * self.cols + c] = v;
     }
 }
 

@@ -1,6 +1,42 @@
 //! The controller artifact (`ctl.bin`) and the allocation-free runtime step shared by
 //! `design simulate` and `rtd`.
+//!
+//! - [`artifact`]: the body types (what the controller was designed for, the schedule, limits);
+//! - [`format`]: the file container (magic, version, length, CRC-32C, postcard body):
+//!   [`save`], [`load`], [`to_bytes`], [`from_bytes`];
+//! - [`validate()`]: dimensions, finiteness, grids, stability certificate, limits;
+//! - [`runtime`]: [`Controller`], the step (Kalman data update, feed-forward, state feedback,
+//!   integral action with anti-windup, time update, schedule interpolation);
+//! - [`reference`]: reference signals, their spec grammar and the [`ReferenceShaper`];
+//! - [`run`]: the run CSV that `design simulate` and `rtd-log` write and `design evaluate`/`plot`
+//!   read ([`run::RunSchema`], [`run::RunWriter`], [`run::Run`]);
+//! - [`testing`]: an [`testing::ArtifactBuilder`] for hand-built artifacts in tests.
+//!
+//! ```
+//! use ctl::{Controller, testing::ArtifactBuilder};
+//! let a = ArtifactBuilder::new(2, 1, 2, 1).build();
+//! let bytes = ctl::to_bytes(&a).unwrap();
+//! let back = ctl::from_bytes(&bytes).unwrap();
+//! let mut c = Controller::new(&back).unwrap();
+//! let mut u = [0.0];
+//! c.step(&[0.0, 0.0], &[0.0], &mut u).unwrap();
+//! assert!(u[0].is_finite());
+//! ```
 
 pub mod artifact;
+pub mod error;
+pub mod format;
+pub mod reference;
+pub mod run;
+pub mod runner;
+pub mod runtime;
+pub mod testing;
+pub mod validate;
 
 pub use artifact::{Artifact, Axis, AxisVar, GridPoint, Limits, Mat, Provenance, Signal};
+pub use error::CtlError;
+pub use format::{FORMAT_VERSION, HEADER_LEN, MAGIC, from_bytes, load, save, to_bytes};
+pub use reference::{Reference, ReferenceContext, ReferenceShaper};
+pub use runner::Runner;
+pub use runtime::{Controller, Fault, fault_bits};
+pub use validate::{Dims, validate};

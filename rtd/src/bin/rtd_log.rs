@@ -1,1 +1,108 @@
-fn main() {}
+//! `rtd-log`: writes a rig's telemetry to the run CSV and prints a summary.
+
+use clap::Parser;
+use rtd::telemetry::logger::{self, LogOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// Subscribes to `flexarm/<rig>/telemetry` and writes every sample as a CSV row (the columns of
+/// `design simulate`). Lost samples are counted from gaps in the sequence numbers. SIGINT or
+/// SIGTERM flush the file and end cleanly.
+#[derive(Parser, Debug)]
+#[command(
+    name = "rtd-log",
+    version,
+    after_help = "Examples:\n  rtd-log --rig rig1dof-horizontal -o run.csv --summary-json summary.json\n  \
+                  rtd-log -o run.csv --duration 10 --json   # the only running rig, 10 s"
+)]
+struct Args {
+    /// Rig name (the daemon's services live under flexarm/<rig>/); default: the only rig
+    /// running, waiting for one to appear.
+    #[arg(long)]
+    rig: Option<String>,
+    /// Output CSV.
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+    /// Stop after S seconds (from the start of rtd-log).
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Stop once the daemon's publisher has gone (after one was seen).
+    #[arg(long)]
+    until_daemon_exits: bool,
+    /// Write {"samples", "lost", "first_seq", "last_seq", …} to FILE at exit.
+    #[arg(long, value_name = "FILE")]
+    summary_json: Option<PathBuf>,
+    /// Print the summary as JSON on stdout instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::Relaxed);
+}
+
+fn install_signal_handlers() -> Result<(), String> {
+    use nix::sys::signal::{SaFlags, SigAction, SigHandler, SigSet, Signal, sigaction};
+    let action = SigAction::new(
+        SigHandler::Handler(on_signal),
+        SaFlags::SA_RESTART,
+        SigSet::empty(),
+    );
+    for sig in [Signal::SIGINT, Signal::SIGTERM] {
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+        unsafe { sigaction(sig, &action) }
+            .map_err(|e| format!("installing the {sig} handler: {e}"))?;
+    }
+    Ok(())
+}
+
+fn run(args: Args) -> Result<(), String> {
+    let duration = match args.duration {
+        Some(s) if !(s.is_finite() && s > 0.0) => {
+            return Err(format!("--duration {s}: expected seconds > 0"));
+        }
+        Some(s) => Some(Duration::from_secs_f64(s)),
+        None => None,
+    };
+    install_signal_handlers()?;
+    let opts = LogOptions {
+        rig: args.rig,
+        duration,
+        until_daemon_exits: args.until_daemon_exits,
+        ..LogOptions::new(&args.output)
+    };
+    let summary = logger::run(&opts, &STOP).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    if let Some(path) = &args.summary_json {
+        std::fs::write(path, format!("{json}\n"))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        println!("{}", summary.text());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .try_init();
+    // iceoryx2's own log (IOX2_LOG_LEVEL overrides): only errors by default.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rtd-log: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

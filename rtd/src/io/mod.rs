@@ -1,6 +1,10 @@
 //! I/O backends: the simulated rig and (feature `comedi`) a Comedi card. The loop sees only
 //! [`Backend`]; the same controller runs against either.
 
+#[cfg(feature = "comedi")]
+pub mod comedi;
+pub mod sim;
+
 /// An I/O failure inside the loop: a plain value, cheap to return and to publish.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum IoFault {

@@ -1,0 +1,128 @@
+//! The `ctl.bin` container: a fixed 24-byte header and a postcard body.
+//!
+//! ```text
+//! offset  size  field
+//!      0     8  magic  b"FLEXCTL\0"
+//!      8     4  format version, u32 little-endian (this build: FORMAT_VERSION)
+//!     12     8  body length in bytes, u64 little-endian
+//!     20     4  CRC-32C (Castagnoli) of the body, u32 little-endian
+//!     24     …  body: postcard encoding of `Artifact`
+//! ```
+//!
+//! The file must be exactly `24 + body length` bytes. Reading checks, in this order: header
+//! length, magic, version, body length, checksum, decoding, then [`crate::validate`].
+
+use std::path::Path;
+
+use crate::artifact::Artifact;
+use crate::error::CtlError;
+use crate::validate::validate;
+
+/// The first eight bytes of every `ctl.bin`.
+pub const MAGIC: [u8; 8] = *b"FLEXCTL\0";
+/// The body layout this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// Size of the fixed header, bytes.
+pub const HEADER_LEN: usize = 24;
+
+/// Encode an artifact (validated first) as header + body.
+pub fn to_bytes(a: &Artifact) -> Result<Vec<u8>, CtlError> {
+    validate(a)?;
+    to_bytes_unvalidated(a)
+}
+
+/// Encode without validating: for tests that need a well-framed file holding an invalid
+/// controller (e.g. an unstable point) to check that readers refuse it.
+pub fn to_bytes_unvalidated(a: &Artifact) -> Result<Vec<u8>, CtlError> {
+    let body = postcard::to_allocvec(a).map_err(|e| CtlError::Encode(e.to_string()))?;
+    let mut out = Vec::with_capacity(HEADER_LEN + body.len());
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    out.extend_from_slice(&body);
+    Ok(out)
+}
+
+/// Decode and validate an artifact from the bytes of a whole `ctl.bin`.
+pub fn from_bytes(bytes: &[u8]) -> Result<Artifact, CtlError> {
+    let header = bytes.get(..HEADER_LEN).ok_or(CtlError::Truncated {
+        at: bytes.len(),
+        expected: HEADER_LEN as u64,
+        what: "header",
+    })?;
+    let field = |r: std::ops::Range<usize>| &header[r];
+    let mut magic = [0u8; 8];
+    magic.copy_from_slice(field(0..8));
+    if magic != MAGIC {
+        return Err(CtlError::BadMagic {
+            found: magic,
+            expected: MAGIC,
+        });
+    }
+    let version = u32::from_le_bytes(field(8..12).try_into().unwrap_or([0; 4]));
+    if version != FORMAT_VERSION {
+        return Err(CtlError::Version {
+            found: version,
+            supported: FORMAT_VERSION,
+        });
+    }
+    let body_len = u64::from_le_bytes(field(12..20).try_into().unwrap_or([0; 8]));
+    let stored = u32::from_le_bytes(field(20..24).try_into().unwrap_or([0; 4]));
+    let rest = &bytes[HEADER_LEN..];
+    let total = (HEADER_LEN as u64).checked_add(body_len);
+    if (rest.len() as u64) < body_len {
+        return Err(CtlError::Truncated {
+            at: bytes.len(),
+            expected: total.unwrap_or(u64::MAX),
+            what: "header + body",
+        });
+    }
+    // rest.len() >= body_len, so body_len fits in usize.
+    let (body, trailing) = rest.split_at(body_len as usize);
+    if !trailing.is_empty() {
+        return Err(CtlError::TrailingBytes {
+            extra: trailing.len(),
+            body_len,
+        });
+    }
+    let computed = crc32c::crc32c(body);
+    if computed != stored {
+        return Err(CtlError::Checksum { stored, computed });
+    }
+    let (artifact, left): (Artifact, &[u8]) =
+        postcard::take_from_bytes(body).map_err(|e| CtlError::Decode(e.to_string()))?;
+    if !left.is_empty() {
+        return Err(CtlError::Decode(format!(
+            "{} bytes left over after the artifact",
+            left.len()
+        )));
+    }
+    validate(&artifact)?;
+    Ok(artifact)
+}
+
+/// Validate and write an artifact to `path`.
+pub fn save(path: &Path, a: &Artifact) -> Result<(), CtlError> {
+    let bytes = to_bytes(a).map_err(|e| in_file(path, e))?;
+    std::fs::write(path, bytes).map_err(|source| CtlError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Read, check and validate the artifact at `path`; errors name the file.
+pub fn load(path: &Path) -> Result<Artifact, CtlError> {
+    let bytes = std::fs::read(path).map_err(|source| CtlError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_bytes(&bytes).map_err(|e| in_file(path, e))
+}
+
+fn in_file(path: &Path, e: CtlError) -> CtlError {
+    CtlError::InFile {
+        path: path.to_path_buf(),
+        source: Box::new(e),
+    }
+}

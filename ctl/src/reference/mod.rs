@@ -1,0 +1,159 @@
+//! Reference signals for the joints, their spec grammar, and the shaper that enforces the
+//! artifact's joint range and rate limit.
+//!
+//! # Spec grammar
+//!
+//! ```text
+//! spec     := "table:" PATH                 CSV: time, then one column per joint
+//!           | joint ( "|" joint )*          one spec per joint; missing joints hold
+//! joint    := "seq:" segment ( ";" segment )*
+//!           | segment
+//! segment  := shape [ "@" T0 ]             start time in s (default 0; required after the
+//!                                          first segment of a seq, strictly increasing)
+//! shape    := "hold"                        keep the value it starts from
+//!           | "step:" TARGET               jump to TARGET rad
+//!           | "ramp:" RATE [ "," TARGET ]  RATE rad/s; with TARGET, at |RATE| towards it, then stop
+//!           | "sine:" AMP "," HZ           start + AMP·sin(2π·HZ·(t − T0))
+//!           | "square:" AMP "," HZ         start + AMP, then start − AMP, each half a period
+//!           | "move:" TARGET [ "," VMAX [ "," AMAX ] ]
+//!                                          minimum-jerk move; VMAX defaults to the artifact's
+//!                                          rate limit, AMAX to none (or the context's)
+//! ```
+//!
+//! Angles are absolute (rad). Each segment starts from the value the previous one has at its
+//! start time; the first from the context's initial position (default 0). Before the first T0
+//! the joint holds its initial position. Numbers must be finite with |x| ≤ 1e6.
+//!
+//! Examples: `step:0.5`, `step:0.5@1`, `ramp:0.2`, `ramp:0.2,0.5`, `sine:0.3,0.5`,
+//! `square:0.3,0.2`, `move:0.5`, `move:0.5,0.4,2`, `seq:step:0.5@0;move:0@4`,
+//! `move:0.5|seq:hold;step:-0.3@2` (2DOF), `table:ref.csv`.
+//!
+//! The minimum-jerk move s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ over distance D peaks at velocity 15D/(8T)
+//! and acceleration 10D/(√3·T²); its duration is T = max(15D/(8·VMAX), √(10D/(√3·AMAX))).
+
+pub mod shape;
+pub mod shaper;
+pub mod spec;
+pub mod table;
+
+pub use shape::{Segment, Shape, min_jerk, min_jerk_duration};
+pub use shaper::ReferenceShaper;
+pub use table::Table;
+
+use crate::artifact::Artifact;
+use crate::error::CtlError;
+
+/// What a spec needs from outside: joints, where they start, their limits, a file reader.
+#[derive(Debug, Clone)]
+pub struct ReferenceContext {
+    pub joints: usize,
+    /// Position each joint starts from, rad (missing entries: 0).
+    pub initial: Vec<f64>,
+    /// Default velocity limit of a move, rad/s, per joint.
+    pub rate_max: Vec<f64>,
+    /// Default acceleration limit of a move, rad/s², per joint (None: velocity only).
+    pub accel_max: Option<Vec<f64>>,
+    /// Reads a `table:` file.
+    pub read_file: fn(&str) -> std::io::Result<String>,
+}
+
+fn read_to_string(path: &str) -> std::io::Result<String> {
+    std::fs::read_to_string(path)
+}
+
+impl ReferenceContext {
+    /// Joints and rate limits of an artifact, starting at 0, tables read from disk.
+    pub fn from_artifact(a: &Artifact) -> Self {
+        ReferenceContext {
+            joints: a.joint_angle_measurement.len(),
+            initial: vec![0.0; a.joint_angle_measurement.len()],
+            rate_max: a.limits.rate_max.clone(),
+            accel_max: None,
+            read_file: read_to_string,
+        }
+    }
+}
+
+/// One joint's reference: segments sorted by start time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointRef {
+    pub initial: f64,
+    pub segments: Vec<Segment>,
+}
+
+impl JointRef {
+    pub fn value(&self, t: f64) -> f64 {
+        let k = self.segments.partition_point(|s| s.t0 <= t);
+        if k == 0 {
+            self.initial
+        } else {
+            self.segments[k - 1].value(t)
+        }
+    }
+
+    /// When the joint's reference stops changing (∞ if it never does).
+    pub fn end_time(&self) -> f64 {
+        self.segments.last().map_or(0.0, |s| s.end_time())
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Source {
+    Joints(Vec<JointRef>),
+    Table(Table),
+}
+
+/// A reference for all joints, sampled with [`Reference::sample`] (allocation-free).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    pub(crate) source: Source,
+}
+
+impl Reference {
+    /// Parse a spec (grammar in the module doc).
+    pub fn parse(spec: &str, ctx: &ReferenceContext) -> Result<Reference, CtlError> {
+        spec::parse(spec, ctx)
+    }
+
+    /// A table reference from CSV text.
+    pub fn from_csv(text: &str, joints: usize) -> Result<Reference, CtlError> {
+        Ok(Reference {
+            source: Source::Table(Table::parse_csv(text, joints)?),
+        })
+    }
+
+    pub fn joints(&self) -> usize {
+        match &self.source {
+            Source::Joints(j) => j.len(),
+            Source::Table(t) => t.joints,
+        }
+    }
+
+    /// The per-joint segments (None for a table).
+    pub fn joint_refs(&self) -> Option<&[JointRef]> {
+        match &self.source {
+            Source::Joints(j) => Some(j),
+            Source::Table(_) => None,
+        }
+    }
+
+    /// r(t), one value per joint, into `out` (extra entries of `out` are left alone).
+    pub fn sample(&self, t: f64, out: &mut [f64]) {
+        match &self.source {
+            Source::Joints(js) => {
+                for (o, j) in out.iter_mut().zip(js) {
+                    *o = j.value(t);
+                }
+            }
+            Source::Table(tab) => tab.sample(t, out),
+        }
+    }
+
+    /// When the reference stops changing (the last table time, ∞ for periodic shapes).
+    pub fn end_time(&self) -> f64 {
+        match &self.source {
+            Source::Joints(js) => js.iter().map(JointRef::end_time).fold(0.0, f64::max),
+            Source::Table(t) => t.times.last().copied().unwrap_or(0.0),
+        }
+    }
+}

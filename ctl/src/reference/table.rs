@@ -1,0 +1,113 @@
+//! A reference table from CSV text: time, then one column per joint, linearly interpolated.
+
+use crate::error::CtlError;
+
+/// Sampled reference r_j(t_k); held constant before the first and after the last time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub joints: usize,
+    pub times: Vec<f64>,
+    /// Row-major: `values[k * joints + j]` is joint j at `times[k]`.
+    pub values: Vec<f64>,
+}
+
+fn err(line: usize, message: String) -> CtlError {
+    CtlError::Table { line, message }
+}
+
+impl Table {
+    /// Parse CSV text. Blank lines and lines starting with `#` are skipped; a first line whose
+    /// first field is not a number is a header. Times must be finite and strictly increasing.
+    pub fn parse_csv(text: &str, joints: usize) -> Result<Table, CtlError> {
+        let mut times = Vec::new();
+        let mut values = Vec::new();
+        let mut seen_data_or_header = false;
+        for (i, raw) in text.lines().enumerate() {
+            let line_no = i + 1;
+            let line = raw.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            if !seen_data_or_header {
+                seen_data_or_header = true;
+                if fields[0].parse::<f64>().is_err() {
+                    if fields.len() != joints + 1 {
+                        return Err(err(
+                            line_no,
+                            format!(
+                                "header has {} columns, expected {} (time and {joints} joint(s))",
+                                fields.len(),
+                                joints + 1
+                            ),
+                        ));
+                    }
+                    continue;
+                }
+            }
+            if fields.len() != joints + 1 {
+                return Err(err(
+                    line_no,
+                    format!(
+                        "{} columns, expected {} (time and {joints} joint(s))",
+                        fields.len(),
+                        joints + 1
+                    ),
+                ));
+            }
+            for (col, f) in fields.iter().enumerate() {
+                let v: f64 = f.parse().map_err(|_| {
+                    err(
+                        line_no,
+                        format!("column {}: {f:?} is not a number", col + 1),
+                    )
+                })?;
+                if !v.is_finite() {
+                    return Err(err(
+                        line_no,
+                        format!("column {}: {v} is not finite", col + 1),
+                    ));
+                }
+                if col == 0 {
+                    if let Some(&prev) = times.last()
+                        && v <= prev
+                    {
+                        return Err(err(
+                            line_no,
+                            format!("time {v} s does not increase (previous {prev} s)"),
+                        ));
+                    }
+                    times.push(v);
+                } else {
+                    values.push(v);
+                }
+            }
+        }
+        if times.is_empty() {
+            return Err(err(0, "no data rows".to_string()));
+        }
+        Ok(Table {
+            joints,
+            times,
+            values,
+        })
+    }
+
+    /// Linear interpolation at t into `out` (one value per joint).
+    pub fn sample(&self, t: f64, out: &mut [f64]) {
+        let j = self.joints;
+        let n = self.times.len();
+        let k = self.times.partition_point(|&x| x <= t);
+        for (c, o) in out.iter_mut().enumerate().take(j) {
+            *o = if k == 0 {
+                self.values[c]
+            } else if k >= n {
+                self.values[(n - 1) * j + c]
+            } else {
+                let (t0, t1) = (self.times[k - 1], self.times[k]);
+                let (v0, v1) = (self.values[(k - 1) * j + c], self.values[k * j + c]);
+                v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+            };
+        }
+    }
+}

@@ -1,0 +1,190 @@
+//! Reading a run file into columns.
+
+use super::RunError;
+use super::schema::{Column, Role, RunSchema};
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+/// A run read from a file: the schema and every column's samples, in file order.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Where it came from (for messages and legends).
+    pub path: String,
+    pub schema: RunSchema,
+    /// The columns in file order.
+    pub columns: Vec<Column>,
+    /// `data[c][k]`: sample k of column c.
+    pub data: Vec<Vec<f64>>,
+    index: HashMap<String, usize>,
+}
+
+impl Run {
+    /// Read and parse a run file.
+    pub fn read(path: &Path) -> Result<Run, RunError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
+            path: p.clone(),
+            source,
+        })?;
+        Run::parse(&text, &p)
+    }
+
+    /// Parse the text of a run file; `path` is used in messages. Lines starting with `#` and
+    /// blank lines are skipped (they still count in line numbers).
+    pub fn parse(text: &str, path: &str) -> Result<Run, RunError> {
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+            .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+        let (_, header) = lines
+            .next()
+            .ok_or_else(|| RunError::Empty { path: path.into() })?;
+        let (schema, columns) = header_columns(header, path)?;
+        let t_col = columns
+            .iter()
+            .position(|c| c.role == Role::Time)
+            .unwrap_or(0);
+        let mut data = vec![Vec::new(); columns.len()];
+        for (line, row) in lines {
+            let n = row.split(',').count();
+            if n != columns.len() {
+                return Err(RunError::Ragged {
+                    path: path.into(),
+                    line,
+                    found: n,
+                    expected: columns.len(),
+                });
+            }
+            for (c, cell) in row.split(',').enumerate() {
+                let v: f64 = cell.trim().parse().map_err(|_| RunError::NotANumber {
+                    path: path.into(),
+                    line,
+                    column: c + 1,
+                    name: columns[c].name.clone(),
+                    value: cell.trim().into(),
+                })?;
+                data[c].push(v);
+            }
+            let t = &data[t_col];
+            // `<=` would let NaN through.
+            if let [.., prev, last] = t[..]
+                && last.partial_cmp(&prev) != Some(std::cmp::Ordering::Greater)
+            {
+                return Err(RunError::TimeNotIncreasing {
+                    path: path.into(),
+                    line,
+                    t: last,
+                    prev,
+                });
+            }
+        }
+        let index = columns
+            .iter()
+            .enumerate()
+            .map(|(c, col)| (col.name.clone(), c))
+            .collect();
+        Ok(Run {
+            path: path.into(),
+            schema,
+            columns,
+            data,
+            index,
+        })
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.data.first().map_or(0, Vec::len)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The samples of the column with this full header name (`"u_motor1"`), if present.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.index.get(name).map(|&c| self.data[c].as_slice())
+    }
+
+    /// The column of this role, if present.
+    pub fn by_role(&self, role: Role) -> Option<(&Column, &[f64])> {
+        self.columns
+            .iter()
+            .position(|c| c.role == role)
+            .map(|c| (&self.columns[c], self.data[c].as_slice()))
+    }
+
+    /// Time, s.
+    pub fn time(&self) -> &[f64] {
+        self.by_role(Role::Time).map_or(&[], |(_, d)| d)
+    }
+}
+
+impl RunSchema {
+    /// The schema of a header row that [`RunSchema::header`] wrote (what `rtd-log` receives
+    /// from the daemon). Stricter than [`Run::parse`]: the columns must be in the writer's
+    /// order, so that a signal name that looks like another group's (a measurement `u_x`)
+    /// is refused instead of silently moving to that group.
+    pub fn from_header(header: &str, path: &str) -> Result<RunSchema, RunError> {
+        let header = header.trim_end_matches(['\r', '\n']);
+        let (schema, columns) = header_columns(header, path)?;
+        let canonical = schema.columns();
+        for (c, (found, expected)) in columns.iter().zip(&canonical).enumerate() {
+            if found.name != expected.name || found.unit != expected.unit {
+                return Err(RunError::NotCanonical {
+                    path: path.into(),
+                    column: c + 1,
+                    found: format!("{} [{}]", found.name, found.unit),
+                    expected: format!("{} [{}]", expected.name, expected.unit),
+                });
+            }
+        }
+        Ok(schema)
+    }
+}
+
+/// Parse and classify a header row, refusing duplicate names.
+fn header_columns(header: &str, path: &str) -> Result<(RunSchema, Vec<Column>), RunError> {
+    let cells = parse_header(header, path)?;
+    let (schema, roles) = RunSchema::classify(&cells, path)?;
+    let mut seen = HashSet::with_capacity(cells.len());
+    for (c, (name, _)) in cells.iter().enumerate() {
+        if !seen.insert(name.as_str()) {
+            return Err(RunError::Duplicate {
+                path: path.into(),
+                column: c + 1,
+                name: name.clone(),
+            });
+        }
+    }
+    let columns = cells
+        .into_iter()
+        .zip(roles)
+        .map(|((name, unit), role)| Column { name, unit, role })
+        .collect();
+    Ok((schema, columns))
+}
+
+fn parse_header(header: &str, path: &str) -> Result<Vec<(String, String)>, RunError> {
+    header
+        .split(',')
+        .enumerate()
+        .map(|(c, cell)| {
+            let cell = cell.trim();
+            let bad = || RunError::BadHeader {
+                path: path.into(),
+                column: c + 1,
+                cell: cell.into(),
+            };
+            let inner = cell.strip_suffix(']').ok_or_else(bad)?;
+            let open = inner.rfind('[').ok_or_else(bad)?;
+            let name = inner[..open].trim();
+            let unit = inner[open + 1..].trim();
+            if name.is_empty() || unit.is_empty() || name.contains(char::is_whitespace) {
+                return Err(bad());
+            }
+            Ok((name.to_string(), unit.to_string()))
+        })
+        .collect()
+}

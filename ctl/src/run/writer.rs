@@ -1,0 +1,104 @@
+//! Writing a run file row by row.
+
+use super::{RunError, RunSchema};
+use std::io::Write;
+
+/// One sample of a run, borrowed from the simulator's or the logger's buffers.
+#[derive(Debug, Clone, Copy)]
+pub struct RunRow<'a> {
+    pub t: f64,
+    pub refs: &'a [f64],
+    pub y: &'a [f64],
+    pub u: &'a [f64],
+    pub xhat: &'a [f64],
+    pub yc: &'a [f64],
+    pub sched: &'a [f64],
+    pub fault: u32,
+    pub payload_est: f64,
+    pub payload_conf: f64,
+}
+
+/// Writes the header on creation, then one line per [`RunRow`]. Floats use Rust's shortest
+/// round-trip formatting: deterministic and exact when read back.
+pub struct RunWriter<W: Write> {
+    out: W,
+    schema: RunSchema,
+    line: String,
+    rows: u64,
+}
+
+fn io(source: std::io::Error) -> RunError {
+    RunError::Io {
+        path: "run writer".into(),
+        source,
+    }
+}
+
+impl<W: Write> RunWriter<W> {
+    pub fn new(mut out: W, schema: RunSchema) -> Result<Self, RunError> {
+        writeln!(out, "{}", schema.header()).map_err(io)?;
+        Ok(RunWriter {
+            out,
+            schema,
+            line: String::with_capacity(1024),
+            rows: 0,
+        })
+    }
+
+    pub fn schema(&self) -> &RunSchema {
+        &self.schema
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Append one row; every group must have the schema's length.
+    pub fn write_row(&mut self, row: &RunRow) -> Result<(), RunError> {
+        use std::fmt::Write as _;
+        let s = &self.schema;
+        let groups: [(&'static str, &[f64], usize); 6] = [
+            ("refs", row.refs, s.joints.len()),
+            ("measurements", row.y, s.measurements.len()),
+            ("inputs", row.u, s.inputs.len()),
+            ("estimated states", row.xhat, s.states.len()),
+            ("controlled outputs", row.yc, s.controlled.len()),
+            ("scheduling point", row.sched, s.sched.len()),
+        ];
+        self.line.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(self.line, "{}", row.t);
+        for (group, values, expected) in groups {
+            if values.len() != expected {
+                return Err(RunError::RowShape {
+                    group,
+                    found: values.len(),
+                    expected,
+                });
+            }
+            for v in values {
+                let _ = write!(self.line, ",{v}");
+            }
+        }
+        let _ = writeln!(
+            self.line,
+            ",{},{},{}",
+            row.fault, row.payload_est, row.payload_conf
+        );
+        self.out.write_all(self.line.as_bytes()).map_err(io)?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Flush what was written so far to the underlying writer.
+    pub fn flush(&mut self) -> Result<(), RunError> {
+        self.out.flush().map_err(io)
+    }
+
+    /// Flush and hand back the writer.
+    pub fn into_inner(mut self) -> Result<W, RunError> {
+        self.out.flush().map_err(io)?;
+        Ok(self.out)
+    }
+}

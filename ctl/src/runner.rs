@@ -1,0 +1,111 @@
+//! The controller as a rig sees it each sample: the reference sampled at the controller's time,
+//! shaped by the joint range and rate limits, then the controller step. `design simulate` and
+//! `rtd` both run exactly this (allocation-free after [`Runner::new`]), which is what makes a simulation and an experiment comparable.
+
+use crate::runtime::SliceKind;
+use crate::{Artifact, Controller, CtlError, Fault, Reference, ReferenceShaper};
+
+/// Reference, shaper and controller of one run. Allocates in [`Runner::new`] only.
+#[derive(Debug, Clone)]
+pub struct Runner {
+    ctl: Controller,
+    reference: Reference,
+    shaper: ReferenceShaper,
+    joint_meas: Vec<usize>,
+    /// A fixed target set by an operator command; replaces `reference` once `has_target`.
+    target: Vec<f64>,
+    has_target: bool,
+    r_raw: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl Runner {
+    pub fn new(a: &Artifact, reference: Reference) -> Result<Runner, CtlError> {
+        let nj = a.joint_angle_measurement.len();
+        if reference.joints() != nj {
+            return Err(CtlError::Invalid(format!(
+                "the reference has {} joints, the controller {nj}",
+                reference.joints()
+            )));
+        }
+        Ok(Runner {
+            ctl: Controller::new(a)?,
+            reference,
+            shaper: ReferenceShaper::from_artifact(a),
+            joint_meas: a.joint_angle_measurement.clone(),
+            target: vec![0.0; nj],
+            has_target: false,
+            r_raw: vec![0.0; nj],
+            r: vec![0.0; nj],
+        })
+    }
+
+    /// Arms the run at the first measurement: the shaped reference starts where the joints are,
+    /// so that the start is bumpless.
+    pub fn start(&mut self, y: &[f64]) {
+        for (r, &k) in self.r.iter_mut().zip(&self.joint_meas) {
+            *r = y.get(k).copied().unwrap_or(0.0);
+        }
+        self.shaper.reset(&self.r);
+    }
+
+    /// One sample at controller time `t` (s since start): measurements `y` → voltages `u`.
+    pub fn step(&mut self, t: f64, y: &[f64], u: &mut [f64]) -> Result<(), Fault> {
+        if self.has_target {
+            self.r_raw.copy_from_slice(&self.target);
+        } else {
+            self.reference.sample(t, &mut self.r_raw);
+        }
+        self.shaper.shape(&self.r_raw, &mut self.r);
+        self.ctl.step(y, &self.r, u)
+    }
+
+    /// Holds the joints' reference at `target` (one position per joint) from now on; the shaper
+    /// still enforces range and rate. Wrong lengths or non-finite values are refused.
+    pub fn set_target(&mut self, target: &[f64]) -> Result<(), Fault> {
+        let nj = self.r.len();
+        if target.len() < nj {
+            return Err(Fault::WrongLength {
+                slice: SliceKind::Reference,
+                got: target.len(),
+                expected: nj,
+            });
+        }
+        match target[..nj].iter().position(|v| !v.is_finite()) {
+            Some(j) => Err(Fault::NonFiniteReference {
+                joint: j,
+                value: target[j],
+            }),
+            None => {
+                self.target.copy_from_slice(&target[..nj]);
+                self.has_target = true;
+                Ok(())
+            }
+        }
+    }
+
+    /// The shaped reference of the latest step, one position per joint.
+    pub fn reference(&self) -> &[f64] {
+        &self.r
+    }
+
+    pub fn controller(&self) -> &Controller {
+        &self.ctl
+    }
+
+    pub fn controller_mut(&mut self) -> &mut Controller {
+        &mut self.ctl
+    }
+}
+
+/// The sampling period in whole nanoseconds, as the daemon's clock counts it.
+pub fn period_ns(ts: f64) -> u64 {
+    (ts * 1e9).round() as u64
+}
+
+/// The controller time of a sample `elapsed_ns` after the start, s. The daemon passes the
+/// distance of the deadline from the first one; the simulator passes k·[`period_ns`], so both
+/// hand the reference the very same `t`.
+pub fn controller_time(elapsed_ns: u64) -> f64 {
+    elapsed_ns as f64 * 1e-9
+}

@@ -1,0 +1,165 @@
+//! Hand-built artifacts of given dimensions, for tests here and in other crates.
+//!
+//! The defaults make a valid, stable, do-nothing controller: a_d = 0.5·I, b_d = 0.1, c_m and
+//! c_c pick states, all gains, feed-forward and the operating point zero, ρ = 0.5 everywhere,
+//! wide limits. Customise each point with [`ArtifactBuilder::point`]; the closure sees the point's
+//! axis values.
+
+use crate::artifact::{Artifact, Axis, AxisVar, GridPoint, Limits, Mat, Provenance, Signal};
+
+type PointFn = Box<dyn Fn(&[f64], &mut GridPoint)>;
+
+/// Builder of a valid [`Artifact`] with n states, m inputs, p measurements and c joints.
+pub struct ArtifactBuilder {
+    n: usize,
+    m: usize,
+    p: usize,
+    c: usize,
+    ts: f64,
+    integral: bool,
+    axes: Vec<Axis>,
+    point_fns: Vec<PointFn>,
+    limits: Option<Limits>,
+}
+
+impl ArtifactBuilder {
+    pub fn new(n: usize, m: usize, p: usize, c: usize) -> Self {
+        ArtifactBuilder {
+            n,
+            m,
+            p,
+            c,
+            ts: 0.01,
+            integral: true,
+            axes: Vec::new(),
+            point_fns: Vec::new(),
+            limits: None,
+        }
+    }
+
+    pub fn ts(mut self, ts: f64) -> Self {
+        self.ts = ts;
+        self
+    }
+
+    pub fn integral(mut self, on: bool) -> Self {
+        self.integral = on;
+        self
+    }
+
+    /// Add a schedule axis (in order; points are row-major, the last axis fastest).
+    pub fn axis(mut self, var: AxisVar, grid: &[f64]) -> Self {
+        self.axes.push(Axis {
+            var,
+            grid: grid.to_vec(),
+        });
+        self
+    }
+
+    /// Customise every point; closures run in the order added.
+    pub fn point(mut self, f: impl Fn(&[f64], &mut GridPoint) + 'static) -> Self {
+        self.point_fns.push(Box::new(f));
+        self
+    }
+
+    pub fn limits(mut self, l: Limits) -> Self {
+        self.limits = Some(l);
+        self
+    }
+
+    /// The default limits for these dimensions: ±10 V, ±π rad, 1 rad/s, measurements ±100.
+    pub fn default_limits(&self) -> Limits {
+        let pi = std::f64::consts::PI;
+        Limits {
+            u_min: vec![-10.0; self.m],
+            u_max: vec![10.0; self.m],
+            joint_min: vec![-pi; self.c],
+            joint_max: vec![pi; self.c],
+            rate_max: vec![1.0; self.c],
+            y_min: vec![-100.0; self.p],
+            y_max: vec![100.0; self.p],
+        }
+    }
+
+    fn default_point(&self, at: Vec<f64>) -> GridPoint {
+        let (n, m, p, c) = (self.n, self.m, self.p, self.c);
+        let cz = if self.integral { c } else { 0 };
+        let mut c_m = Mat::zeros(p, n);
+        for k in 0..p {
+            c_m.set(k, k % n, 1.0);
+        }
+        let mut c_c = Mat::zeros(2 * c, n);
+        for j in 0..c {
+            c_c.set(j, j % n, 1.0);
+            c_c.set(c + j, (c + j) % n, 1.0);
+        }
+        GridPoint {
+            at,
+            a_d: Mat::scaled_identity(n, 0.5),
+            b_d: Mat {
+                rows: n,
+                cols: m,
+                data: vec![0.1; n * m],
+            },
+            c_m,
+            c_c,
+            k_est: Mat::zeros(n, p),
+            k_c: Mat::zeros(m, n),
+            k_z: Mat::zeros(m, cz),
+            x0: vec![0.0; n],
+            u0: vec![0.0; m],
+            y0: vec![0.0; p],
+            n_x: Mat::zeros(n, c),
+            n_u: Mat::zeros(m, c),
+            rho: 0.5,
+        }
+    }
+
+    /// The artifact; `worst_rho` is the largest point ρ.
+    pub fn build(&self) -> Artifact {
+        let count: usize = self.axes.iter().map(|a| a.grid.len()).product();
+        let mut points = Vec::with_capacity(count);
+        for i in 0..count {
+            let mut at = vec![0.0; self.axes.len()];
+            let mut rem = i;
+            for k in (0..self.axes.len()).rev() {
+                let g = &self.axes[k].grid;
+                at[k] = g[rem % g.len()];
+                rem /= g.len();
+            }
+            let mut pt = self.default_point(at.clone());
+            for f in &self.point_fns {
+                f(&at, &mut pt);
+            }
+            points.push(pt);
+        }
+        let worst_rho = points.iter().map(|p| p.rho).fold(0.0, f64::max);
+        let sig = |name: String, unit: &str| Signal {
+            name,
+            unit: unit.to_string(),
+        };
+        Artifact {
+            provenance: Provenance {
+                rig: "test".to_string(),
+                config_digest: "0".repeat(16),
+                tool_version: "testing".to_string(),
+            },
+            ts: self.ts,
+            states: (0..self.n).map(|i| format!("x{i}")).collect(),
+            inputs: (0..self.m).map(|i| sig(format!("u{i}"), "V")).collect(),
+            measurements: (0..self.p).map(|i| sig(format!("y{i}"), "rad")).collect(),
+            controlled: (0..self.c)
+                .map(|j| sig(format!("theta_t{}", j + 1), "rad"))
+                .chain((0..self.c).map(|j| sig(format!("omega_t{}", j + 1), "rad/s")))
+                .collect(),
+            joint_angle_measurement: (0..self.c)
+                .map(|j| j.min(self.p.saturating_sub(1)))
+                .collect(),
+            integral: self.integral,
+            axes: self.axes.clone(),
+            points,
+            limits: self.limits.clone().unwrap_or_else(|| self.default_limits()),
+            worst_rho,
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! (g) `Controller::step`, `Reference::sample` and `ReferenceShaper::shape` allocate nothing:
+//! a counting global allocator counts every allocation made on this thread while enabled.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::Rng;
+use ctl::testing::ArtifactBuilder;
+use ctl::{AxisVar, Controller, Reference, ReferenceContext, ReferenceShaper};
+
+struct Counting;
+
+thread_local! {
+    static ENABLED: Cell<bool> = const { Cell::new(false) };
+    // Per thread: the test harness runs tests on parallel threads.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ENABLED.with(Cell::get) {
+            ALLOCS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ENABLED.with(Cell::get) {
+            ALLOCS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = ALLOCS.with(Cell::get);
+    ENABLED.with(|e| e.set(true));
+    let out = f();
+    ENABLED.with(|e| e.set(false));
+    (out, ALLOCS.with(Cell::get) - before)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let (_v, n) = counted(|| vec![1.0f64; 16]);
+    assert!(n >= 1, "the counting allocator must count a Vec");
+}
+
+#[test]
+fn step_sample_and_shape_allocate_nothing() {
+    // 2DOF-sized: n = 16, p = 8, m = 2, axes θ_b1 × θ_b2 × payload, with integral action.
+    let a = ArtifactBuilder::new(16, 2, 8, 2)
+        .axis(AxisVar::Theta1, &[-1.0, 0.0, 1.0])
+        .axis(AxisVar::Theta2, &[-1.0, 0.0, 1.0])
+        .axis(AxisVar::Payload, &[0.0, 0.5])
+        .point(|at, pt| {
+            for (k, v) in pt.k_c.data.iter_mut().enumerate() {
+                *v = 0.01 * k as f64 * (1.0 + at[1]);
+            }
+            pt.k_est.data.iter_mut().for_each(|v| *v = 0.05);
+            pt.k_z.data.iter_mut().for_each(|v| *v = -0.01);
+        })
+        .build();
+    let mut c = Controller::new(&a).unwrap();
+    let ctx = ReferenceContext::from_artifact(&a);
+    let reference = Reference::parse("seq:move:0.5@0;sine:0.2,1@3|square:0.3,0.5", &ctx).unwrap();
+    let table = Reference::from_csv("t,a,b\n0,0,0\n1,0.5,0.2\n2,0,0\n", 2).unwrap();
+    let mut shaper = ReferenceShaper::from_artifact(&a);
+    let mut rng = Rng(5);
+    let ys: Vec<[f64; 8]> = (0..2000)
+        .map(|k| {
+            let mut y = [0.0; 8];
+            for v in &mut y {
+                *v = rng.uniform(-1.2, 1.2);
+            }
+            if k % 97 == 0 {
+                y[3] = f64::NAN; // faults too
+            }
+            y
+        })
+        .collect();
+    let (faults, n) = counted(|| {
+        let (mut r, mut rs, mut u) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let mut faults = 0;
+        shaper.reset(&[0.0, 0.0]);
+        for (k, y) in ys.iter().enumerate() {
+            let t = k as f64 * a.ts;
+            if k % 2 == 0 {
+                reference.sample(t, &mut r);
+            } else {
+                table.sample(t, &mut r);
+            }
+            shaper.shape(&r, &mut rs);
+            if k % 50 == 0 {
+                c.set_payload(0.01 * (k % 70) as f64).unwrap();
+            }
+            if k == 1000 {
+                c.reset();
+            }
+            if c.step(y, &rs, &mut u).is_err() {
+                faults += 1;
+            }
+        }
+        faults
+    });
+    assert_eq!(n, 0, "{n} allocations in 2000 steps");
+    assert!(faults >= 20, "the loop exercised the fault path ({faults})");
+}
+
+/// `Runner` (what `design simulate` and `rtd` call each sample) is the reference, the shaper and
+/// the step composed: same outputs as composing them by hand, and no allocation, operator
+/// targets included.
+#[test]
+fn runner_equals_its_parts_and_allocates_nothing() {
+    let a = ArtifactBuilder::new(6, 1, 4, 1)
+        .axis(AxisVar::Payload, &[0.0, 0.3])
+        .point(|at, pt| {
+            for (k, v) in pt.k_c.data.iter_mut().enumerate() {
+                *v = 0.1 * (k + 1) as f64 * (1.0 + at[0]);
+            }
+            pt.k_est.data.iter_mut().for_each(|v| *v = 0.02);
+            pt.k_z.data.iter_mut().for_each(|v| *v = -0.01);
+        })
+        .build();
+    let ctx = ReferenceContext::from_artifact(&a);
+    let spec = "seq:move:0.5@0.1;sine:0.2,2@1";
+    let mut runner = ctl::Runner::new(&a, Reference::parse(spec, &ctx).unwrap()).unwrap();
+    let (mut ctl, reference) = (
+        Controller::new(&a).unwrap(),
+        Reference::parse(spec, &ctx).unwrap(),
+    );
+    let mut shaper = ReferenceShaper::from_artifact(&a);
+    let mut rng = Rng(11);
+    let ys: Vec<[f64; 4]> = (0..1500)
+        .map(|_| {
+            [
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-1.0, 1.0),
+                0.1,
+            ]
+        })
+        .collect();
+    runner.start(&ys[0]);
+    shaper.reset(&[ys[0][0]]);
+    let (mut r, mut rs, mut u_hand) = ([0.0], [0.0], [0.0]);
+    let mut us = vec![[0.0; 1]; ys.len()];
+    let (_, n) = counted(|| {
+        for (k, y) in ys.iter().enumerate() {
+            if k == 1000 {
+                runner.set_target(&[-0.3]).unwrap();
+            }
+            let _ = runner.step(k as f64 * a.ts, y, &mut us[k]);
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in the runner");
+    for (k, y) in ys.iter().enumerate() {
+        if k >= 1000 {
+            r[0] = -0.3;
+        } else {
+            reference.sample(k as f64 * a.ts, &mut r);
+        }
+        shaper.shape(&r, &mut rs);
+        let _ = ctl.step(y, &rs, &mut u_hand);
+        assert_eq!(us[k][0].to_bits(), u_hand[0].to_bits(), "sample {k}");
+    }
+    assert!(runner.set_target(&[f64::NAN]).is_err());
+    assert!(runner.set_target(&[]).is_err());
+}

@@ -1,0 +1,153 @@
+//! The run CSV's schema from an artifact, the strict header reader `rtd-log` uses, and the
+//! writer's bookkeeping. (Reading and refusals of whole files are in design/tests/eval_run_csv.rs.)
+
+use ctl::AxisVar;
+use ctl::run::{Counts, Role, Run, RunError, RunRow, RunSchema, RunWriter};
+use ctl::testing::ArtifactBuilder;
+
+fn artifact_schema() -> RunSchema {
+    let a = ArtifactBuilder::new(6, 2, 5, 2)
+        .axis(AxisVar::Theta2, &[-1.0, 0.0, 1.0])
+        .axis(AxisVar::Payload, &[0.0, 0.5])
+        .build();
+    RunSchema::from_artifact(&a)
+}
+
+#[test]
+fn artifact_header_names_every_group_with_its_unit() {
+    let s = artifact_schema();
+    let h = s.header();
+    assert!(
+        h.starts_with("t [s],ref_theta_t1 [rad],ref_theta_t2 [rad],y0 [rad],"),
+        "{h}"
+    );
+    assert!(h.contains(",u_u0 [V],u_u1 [V],xhat_x0 [1],"), "{h}");
+    assert!(
+        h.contains(",yc_theta_t1 [rad],yc_theta_t2 [rad],yc_omega_t1 [rad/s],yc_omega_t2 [rad/s],"),
+        "{h}"
+    );
+    assert!(
+        h.ends_with(
+            ",sched_theta_b2 [rad],sched_payload [kg],fault [1],payload_est [kg],payload_conf [1]"
+        ),
+        "{h}"
+    );
+    assert_eq!(
+        s.counts(),
+        Counts {
+            joints: 2,
+            measurements: 5,
+            inputs: 2,
+            states: 6,
+            controlled: 4,
+            sched: 2
+        }
+    );
+}
+
+#[test]
+fn artifact_header_reads_back_as_the_same_schema_and_the_same_text() {
+    let s = artifact_schema();
+    let h = s.header();
+    let back = RunSchema::from_header(&h, "schema").unwrap();
+    assert_eq!(back, s);
+    assert_eq!(back.header(), h);
+    // With the line end a transport may keep.
+    assert_eq!(
+        RunSchema::from_header(&format!("{h}\r\n"), "schema").unwrap(),
+        s
+    );
+}
+
+#[test]
+fn from_header_refuses_what_the_writer_would_not_write() {
+    let s = artifact_schema();
+    let h = s.header();
+    // An input column among the measurements: the lenient reader takes it, the strict one
+    // does not (the logger writes rows in the writer's column order).
+    let moved = h.replacen("y4 [rad],u_u0 [V]", "u_u0 [V],y4 [rad]", 1);
+    assert_ne!(moved, h);
+    assert_eq!(Run::parse(&moved, "x").unwrap().schema, s);
+    match RunSchema::from_header(&moved, "rig/schema") {
+        Err(RunError::NotCanonical {
+            path,
+            column,
+            found,
+            expected,
+        }) => {
+            assert_eq!(path, "rig/schema");
+            assert_eq!(column, 8);
+            assert_eq!(found, "u_u0 [V]");
+            assert_eq!(expected, "y4 [rad]");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Columns the writer does not know are refused with the reader's own errors.
+    let dup = h.replacen("y1 [rad]", "y0 [rad]", 1);
+    assert!(matches!(
+        RunSchema::from_header(&dup, "p"),
+        Err(RunError::Duplicate { column: 5, .. })
+    ));
+    assert!(RunSchema::from_header("t [s],fault [1]", "p").is_err());
+    assert!(RunSchema::from_header("", "p").is_err());
+}
+
+#[test]
+fn writer_counts_rows_refuses_wrong_shapes_and_reads_back_exactly() {
+    let s = artifact_schema();
+    let mut w = RunWriter::new(Vec::new(), s.clone()).unwrap();
+    let vals = [0.1, -1.0 / 3.0, 1e-300, 12345.678901234567, -0.0, 5e-324];
+    for k in 0..20 {
+        let v = |i: usize| vals[(i + k) % vals.len()] * (k as f64 + 1.0);
+        w.write_row(&RunRow {
+            t: k as f64 * 1e-3,
+            refs: &[v(0), v(1)],
+            y: &[v(0), v(1), v(2), v(3), v(4)],
+            u: &[v(5), v(0)],
+            xhat: &[v(1), v(2), v(3), v(4), v(5), v(0)],
+            yc: &[v(1), v(2), v(3), v(4)],
+            sched: &[v(5), v(0)],
+            fault: k as u32,
+            payload_est: v(1),
+            payload_conf: v(2),
+        })
+        .unwrap();
+    }
+    let bad = w.write_row(&RunRow {
+        t: 1.0,
+        refs: &[0.0; 2],
+        y: &[0.0; 4],
+        u: &[0.0; 2],
+        xhat: &[0.0; 6],
+        yc: &[0.0; 4],
+        sched: &[0.0; 2],
+        fault: 0,
+        payload_est: 0.0,
+        payload_conf: 0.0,
+    });
+    assert!(
+        matches!(
+            bad,
+            Err(RunError::RowShape {
+                group: "measurements",
+                found: 4,
+                expected: 5
+            })
+        ),
+        "{bad:?}"
+    );
+    assert_eq!(w.rows(), 20);
+    w.flush().unwrap();
+    let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+    assert_eq!(text.lines().count(), 21);
+    let run = Run::parse(&text, "mem").unwrap();
+    assert_eq!(run.schema, s);
+    assert_eq!(run.len(), 20);
+    let k = 13;
+    let v = |i: usize| vals[(i + k) % vals.len()] * (k as f64 + 1.0);
+    assert_eq!(run.column("xhat_x3").unwrap()[k].to_bits(), v(4).to_bits());
+    assert_eq!(run.column("u_u0").unwrap()[k].to_bits(), v(5).to_bits());
+    let (col, fault) = run.by_role(Role::Fault).unwrap();
+    assert_eq!(col.name, "fault");
+    assert_eq!(fault[k], k as f64);
+}

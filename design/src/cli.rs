@@ -1,0 +1,52 @@
+//! The `design` command line: parse, dispatch to a `cmd` module, map errors to exit codes.
+
+use crate::cmd;
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "design", version, about = "flexarm offline design tool")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Natural frequencies of the links and of the linearised arm.
+    Modes(cmd::modes::ModesArgs),
+    /// Equilibrium and continuous state space (A, B, C_m, C_c) at an operating point.
+    Linearize(cmd::linearize::LinearizeArgs),
+    /// Metrics of a run and the pass/fail table against design goals (exit 1 if one fails).
+    Evaluate(cmd::evaluate::EvaluateArgs),
+    /// Overlay the time responses of runs in one figure (SVG or PNG).
+    Plot(cmd::plot::PlotArgs),
+    /// LQG synthesis over the gain schedule, stability certificate, and ctl.bin.
+    Synth(cmd::synth::SynthArgs),
+    /// Closed-loop simulation of the nonlinear plant under a controller, written as a run CSV.
+    Simulate(cmd::simulate::SimulateArgs),
+    /// Everything in a controller artifact (ctl.bin), as text or JSON.
+    Inspect(cmd::inspect::InspectArgs),
+    /// Monte Carlo robustness of a controller: payload, parameters, initial conditions.
+    Robustness(cmd::robustness::RobustnessArgs),
+    /// A Markdown and HTML report of a design (model, certificate, figures, evaluation, robustness).
+    Report(cmd::report::ReportArgs),
+    /// The classic lab figures: `servo` (friction on/off) and `flex` (one vs two modes).
+    Example(cmd::example::ExampleArgs),
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Modes(a) => cmd::modes::run(a),
+        Command::Linearize(a) => cmd::linearize::run(a),
+        Command::Evaluate(a) => cmd::evaluate::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
+        Command::Synth(a) => cmd::synth::run(a),
+        Command::Inspect(a) => cmd::inspect::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Robustness(a) => cmd::robustness::run(a),
+        Command::Report(a) => cmd::report::run(a),
+        Command::Example(a) => cmd::example::run(a),
+    }
+}

@@ -1,0 +1,95 @@
+//! `design example servo|flex [RIG] -o fig.png`: the two classic lab figures (see
+//! [`crate::simulate::examples`]), regenerated from the model.
+
+use crate::plot::{draw_time, time_panels};
+use crate::simulate::{ServoExample, flex_example, servo_example};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Which {
+    /// Fig. 19.9: a stiff-link position servo, friction on and off.
+    Servo,
+    /// Fig. 19.12: the flexible arm simulated with one and with two modes.
+    Flex,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  \
+    design example servo -o docs/figures/servo-friction.png\n  \
+    design example flex -o docs/figures/flex-modes.png")]
+pub struct ExampleArgs {
+    pub which: Which,
+    /// The 1DOF rig description.
+    #[arg(default_value = "configs/rig1dof-horizontal.toml")]
+    pub rig: PathBuf,
+    /// Position gain of the P loop around the tacho loop, V/rad.
+    #[arg(long, default_value_t = 8.0)]
+    pub kp: f64,
+    /// Step size, rad.
+    #[arg(long)]
+    pub step: Option<f64>,
+    #[arg(long, default_value_t = 2.0)]
+    pub duration: f64,
+    /// Servo only: how many times stiffer (EI) than the rig's link.
+    #[arg(long, default_value_t = 100.0)]
+    pub stiffness: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The figure (.png or .svg).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+pub fn run(args: ExampleArgs) -> ExitCode {
+    match example(&args) {
+        Ok(()) => {
+            println!("{}", args.output.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => super::bad_input(e),
+    }
+}
+
+fn example(args: &ExampleArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let rig = model::load_rig(&args.rig)?;
+    if rig.n_joints() != 1 {
+        return Err(format!(
+            "{}: the examples need a 1DOF rig, {} has {} joints",
+            args.rig.display(),
+            rig.name,
+            rig.n_joints()
+        )
+        .into());
+    }
+    let mut ex = ServoExample {
+        kp: args.kp,
+        duration: args.duration,
+        seed: args.seed,
+        ..ServoExample::default()
+    };
+    let (runs, labels) = match args.which {
+        Which::Servo => {
+            ex.step = args.step.unwrap_or(0.2);
+            (
+                vec![
+                    servo_example(&rig, &ex, args.stiffness, false)?,
+                    servo_example(&rig, &ex, args.stiffness, true)?,
+                ],
+                vec!["friction off".to_string(), "friction on".to_string()],
+            )
+        }
+        Which::Flex => {
+            ex.step = args.step.unwrap_or(0.5);
+            (
+                vec![flex_example(&rig, &ex, 1)?, flex_example(&rig, &ex, 2)?],
+                vec!["1 mode".to_string(), "2 modes".to_string()],
+            )
+        }
+    };
+    let refs: Vec<&crate::run::Run> = runs.iter().collect();
+    let panels = time_panels(&refs, &labels, &[])?;
+    draw_time(&panels, &args.output)?;
+    Ok(())
+}

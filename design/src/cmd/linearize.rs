@@ -1,0 +1,111 @@
+//! `design linearize <rig.toml> [--theta1 RAD] [--theta2 RAD] [--payload KG] [--json]`: the operating point
+//! (equilibrium x0, holding input u0) and the continuous model A, B, C_m, C_c there.
+
+use super::{bad_input, format_matrix, print, rows, vector};
+use clap::Args;
+use model::{ModelError, OperatingPoint, linearize};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  design linearize configs/rig2dof-vertical.toml --theta1 0.3 --theta2 -0.5 --payload 0.1 --json\n\n\
+JSON keys: states, inputs, measurements, controlled (name and unit), a, b, c_m, c_c (row-major), x0, u0, \
+y0, operating_point. Angles in rad from the horizontal (+x); θ_b2 relative to link 1's tip."
+)]
+pub struct LinearizeArgs {
+    /// The rig description.
+    pub rig: PathBuf,
+    /// Shoulder joint angle θ_b1, rad.
+    #[arg(
+        long,
+        value_name = "RAD",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub theta1: f64,
+    /// Elbow joint angle θ_b2, rad (2DOF rigs only).
+    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
+    pub theta2: Option<f64>,
+    /// Payload, kg (default: the rig's nominal payload).
+    #[arg(long, value_name = "KG")]
+    pub payload: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run the command.
+pub fn run(args: LinearizeArgs) -> ExitCode {
+    match report(&args) {
+        Ok(s) => print(&s),
+        Err(e) => bad_input(e),
+    }
+}
+
+/// The command's output text.
+pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
+    let rig = model::load_rig(&args.rig)?;
+    let mut theta = vec![args.theta1];
+    match (rig.n_joints(), args.theta2) {
+        (2, t2) => theta.push(t2.unwrap_or(0.0)),
+        (_, Some(t2)) => {
+            return Err(ModelError::OperatingPoint {
+                what: "--theta2".into(),
+                value: t2.to_string(),
+                expected: format!("no elbow angle: {} has one joint", rig.name),
+            });
+        }
+        _ => {}
+    }
+    let op = OperatingPoint {
+        theta,
+        payload: args.payload.unwrap_or(rig.payload),
+    };
+    let lin = linearize(&rig, &op)?;
+    let sig = |v: &[model::Signal]| {
+        v.iter()
+            .map(|s| json!({ "name": s.name, "unit": s.unit }))
+            .collect::<Vec<_>>()
+    };
+    if args.json {
+        let v = json!({
+            "rig": rig.name,
+            "digest": rig.digest,
+            "operating_point": { "theta": op.theta, "payload": op.payload },
+            "states": lin.states,
+            "inputs": sig(&lin.inputs),
+            "measurements": sig(&lin.measurements),
+            "controlled": sig(&lin.controlled),
+            "a": rows(&lin.a),
+            "b": rows(&lin.b),
+            "c_m": rows(&lin.c_m),
+            "c_c": rows(&lin.c_c),
+            "x0": vector(&lin.x0),
+            "u0": vector(&lin.u0),
+            "y0": vector(&lin.y0),
+        });
+        return Ok(serde_json::to_string_pretty(&v).unwrap_or_default());
+    }
+    let names = |v: &[model::Signal]| {
+        v.iter()
+            .map(|s| format!("{} [{}]", s.name, s.unit))
+            .collect::<Vec<_>>()
+    };
+    let mut s = format!(
+        "{} at θ = {:?} rad, payload {} kg\n",
+        rig.name, op.theta, op.payload
+    );
+    s += &format!(
+        "x0 = {:?}\nu0 = {:?} V\n\n",
+        vector(&lin.x0),
+        vector(&lin.u0)
+    );
+    let inputs = names(&lin.inputs);
+    s += &format_matrix("A", &lin.a, &lin.states, &lin.states);
+    s += &format_matrix("B", &lin.b, &lin.states, &inputs);
+    s += &format_matrix("C_m", &lin.c_m, &names(&lin.measurements), &lin.states);
+    s += &format_matrix("C_c", &lin.c_c, &names(&lin.controlled), &lin.states);
+    Ok(s)
+}

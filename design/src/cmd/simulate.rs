@@ -1,0 +1,124 @@
+//! `design simulate <rig.toml> --controller ctl.bin --reference SPEC --duration S -o run.csv`:
+//! the nonlinear plant under the controller, written as a run file (and optionally a plot).
+
+use crate::run::{RunSchema, RunWriter};
+use crate::simulate::{SimSpec, simulate};
+use clap::{Args, ValueEnum};
+use ctl::{Reference, ReferenceContext};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  \
+    design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --reference step:0.5@0.5 \\\n      \
+    --duration 5 -o run.csv --plot run.svg\n  \
+    design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --reference 'move:0.5' \\\n      \
+    --duration 5 --plant-modes 3 --plant-payload 0.2 -o run.csv\n\n\
+    References: step:A[@T], ramp:RATE[@T], sine:A,HZ, square:A,HZ, move:TARGET[@T], seq:SPEC;SPEC…,\n\
+    table:FILE.csv; joints separated by '|' (see `ctl::reference`).")]
+pub struct SimulateArgs {
+    /// The rig description (the simulated plant).
+    pub rig: PathBuf,
+    /// The controller artifact from `design synth`.
+    #[arg(long)]
+    pub controller: PathBuf,
+    /// Reference spec (one per joint, separated by '|').
+    #[arg(long, default_value = "step:0.5@0.5")]
+    pub reference: String,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 5.0)]
+    pub duration: f64,
+    /// Seed of the sensor noise (same seed, same file bit for bit).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Modes per link of the plant (independent of the design model).
+    #[arg(long)]
+    pub plant_modes: Option<usize>,
+    /// Friction in the plant.
+    #[arg(long, value_enum)]
+    pub friction: Option<OnOff>,
+    /// True payload on the simulated rig, kg, unknown to the controller.
+    #[arg(long)]
+    pub plant_payload: Option<f64>,
+    /// Constant joint torque disturbance, N·m, comma-separated per joint.
+    #[arg(long, value_delimiter = ',')]
+    pub disturbance: Vec<f64>,
+    /// When the disturbance starts, s.
+    #[arg(long, default_value_t = 0.0)]
+    pub disturbance_at: f64,
+    /// When the disturbance ends, s (default: never).
+    #[arg(long)]
+    pub disturbance_until: Option<f64>,
+    /// Output run file (CSV).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also plot the run (.svg or .png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+pub fn run(args: SimulateArgs) -> ExitCode {
+    match simulate_cmd(&args) {
+        Ok(0) => ExitCode::SUCCESS,
+        Ok(faults) => {
+            eprintln!(
+                "the controller faulted during the run (fault word {faults:#x}); outputs were held at 0 V"
+            );
+            ExitCode::from(1)
+        }
+        Err(e) => super::bad_input(e),
+    }
+}
+
+fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> {
+    let mut rig = model::load_rig(&args.rig)?;
+    if let Some(n) = args.plant_modes {
+        if !(1..=5).contains(&n) {
+            return Err(format!("--plant-modes {n}: expected 1 to 5 modes per link").into());
+        }
+        rig = rig.with_modes(n);
+    }
+    if let Some(f) = args.friction {
+        rig = rig.with_friction(matches!(f, OnOff::On));
+    }
+    let art = ctl::load(&args.controller)?;
+    let reference = Reference::parse(&args.reference, &ReferenceContext::from_artifact(&art))?;
+    let mut spec = SimSpec::new(args.duration, args.seed);
+    spec.plant_payload = args.plant_payload;
+    spec.disturbance = args.disturbance.clone();
+    spec.disturbance_at = args.disturbance_at;
+    spec.disturbance_until = args.disturbance_until.unwrap_or(f64::INFINITY);
+
+    let file = std::fs::File::create(&args.output)
+        .map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
+    let mut w = RunWriter::new(
+        std::io::BufWriter::new(file),
+        RunSchema::from_artifact(&art),
+    )?;
+    let summary = simulate(&rig, &art, reference, &spec, &mut w)?;
+    w.into_inner()?;
+    println!(
+        "{}: {} samples at {} s, {:.1} s simulated",
+        args.output.display(),
+        summary.samples,
+        art.ts,
+        summary.samples as f64 * art.ts
+    );
+    if let Some(plot_path) = &args.plot {
+        let run = crate::run::Run::read(&args.output)?;
+        let label = args
+            .output
+            .file_stem()
+            .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+        let panels = crate::plot::time_panels(&[&run], &[label], &[])?;
+        crate::plot::draw_time(&panels, plot_path)?;
+        println!("{}", plot_path.display());
+    }
+    Ok(summary.faults)
+}

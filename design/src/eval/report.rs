@@ -1,0 +1,286 @@
+//! Building blocks of `design report`: a document of headings, paragraphs, tables and figures,
+//! rendered as Markdown or as a standalone HTML page, and the tables of the evaluation
+//! (metrics, goals, robustness statistics, stability margins).
+
+use super::{GoalRow, MetricStats, Metrics};
+use crate::plot::Margins;
+
+/// One block of a report.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    /// Level 1–6 and text.
+    Heading(u8, String),
+    Paragraph(String),
+    Table {
+        header: Vec<String>,
+        rows: Vec<Vec<String>>,
+    },
+    /// A figure file, relative to the report, and its caption.
+    Figure {
+        path: String,
+        caption: String,
+    },
+    /// Preformatted text.
+    Code(String),
+}
+
+/// A report: a title and its blocks.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Document {
+    pub title: String,
+    pub blocks: Vec<Block>,
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+impl Document {
+    pub fn new(title: &str) -> Self {
+        Document {
+            title: title.into(),
+            blocks: Vec::new(),
+        }
+    }
+
+    pub fn push(&mut self, b: Block) -> &mut Self {
+        self.blocks.push(b);
+        self
+    }
+
+    /// GitHub-flavoured Markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!("# {}\n", self.title);
+        for b in &self.blocks {
+            s.push('\n');
+            match b {
+                Block::Heading(level, text) => {
+                    s += &format!("{} {text}\n", "#".repeat((*level).clamp(1, 6) as usize));
+                }
+                Block::Paragraph(text) => s += &format!("{text}\n"),
+                Block::Table { header, rows } => {
+                    let line = |cells: &[String]| {
+                        format!(
+                            "| {} |\n",
+                            cells
+                                .iter()
+                                .map(|c| md_cell(c))
+                                .collect::<Vec<_>>()
+                                .join(" | ")
+                        )
+                    };
+                    s += &line(header);
+                    s += &format!("|{}\n", "---|".repeat(header.len()));
+                    for r in rows {
+                        s += &line(r);
+                    }
+                }
+                Block::Figure { path, caption } => {
+                    s += &format!("![{caption}]({path})\n\n*{caption}*\n")
+                }
+                Block::Code(text) => s += &format!("```\n{}\n```\n", text.trim_end()),
+            }
+        }
+        s
+    }
+
+    /// A standalone HTML page (inline style, no scripts).
+    pub fn to_html(&self) -> String {
+        let mut s = format!(
+            "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n\
+             <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}\
+             table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:0.2em 0.6em}}\
+             td{{text-align:right}}img{{max-width:100%}}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+            html_escape(&self.title),
+            html_escape(&self.title)
+        );
+        for b in &self.blocks {
+            match b {
+                Block::Heading(level, text) => {
+                    let l = (*level).clamp(1, 6);
+                    s += &format!("<h{l}>{}</h{l}>\n", html_escape(text));
+                }
+                Block::Paragraph(text) => s += &format!("<p>{}</p>\n", html_escape(text)),
+                Block::Table { header, rows } => {
+                    s += "<table>\n<tr>";
+                    for h in header {
+                        s += &format!("<th>{}</th>", html_escape(h));
+                    }
+                    s += "</tr>\n";
+                    for r in rows {
+                        s += "<tr>";
+                        for c in r {
+                            s += &format!("<td>{}</td>", html_escape(c));
+                        }
+                        s += "</tr>\n";
+                    }
+                    s += "</table>\n";
+                }
+                Block::Figure { path, caption } => {
+                    s += &format!(
+                        "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
+                        html_escape(path),
+                        html_escape(caption),
+                        html_escape(caption)
+                    );
+                }
+                Block::Code(text) => s += &format!("<pre>{}</pre>\n", html_escape(text)),
+            }
+        }
+        s + "</body>\n</html>\n"
+    }
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{v:.4}"))
+}
+
+fn sci(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{v:.3e}"))
+}
+
+fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table {
+        header: header.iter().map(|h| h.to_string()).collect(),
+        rows,
+    }
+}
+
+/// The metrics of a run: one table per joints, strain gauges and inputs (empty ones left out).
+pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
+    let mut out = vec![table(
+        &[
+            "joint",
+            "rise time [s]",
+            "overshoot [%]",
+            "peak time [s]",
+            "settling time [s]",
+            "RMS tip error [rad]",
+        ],
+        m.joints
+            .iter()
+            .map(|j| {
+                let s = j.step.as_ref();
+                vec![
+                    j.joint.clone(),
+                    num(s.and_then(|s| s.rise_time)),
+                    num(s.map(|s| s.overshoot_pct)),
+                    num(s.and_then(|s| s.peak_time)),
+                    num(s.and_then(|s| s.settling_time)),
+                    sci(Some(j.rms_tip_error_rad)),
+                ]
+            })
+            .collect(),
+    )];
+    if !m.strains.is_empty() {
+        out.push(table(
+            &[
+                "strain gauge",
+                "window from [s]",
+                "residual RMS",
+                "residual peak",
+            ],
+            m.strains
+                .iter()
+                .map(|s| vec![s.name.clone(), num(s.from_s), sci(s.rms), sci(s.peak)])
+                .collect(),
+        ));
+    }
+    if !m.inputs.is_empty() {
+        out.push(table(
+            &["input", "effort Σu²Δt [V²s]", "peak |u| [V]"],
+            m.inputs
+                .iter()
+                .map(|u| {
+                    vec![
+                        u.name.clone(),
+                        sci(Some(u.effort_v2s)),
+                        num(Some(u.peak_abs_v)),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    out
+}
+
+/// The pass/fail table.
+pub fn goals_block(rows: &[GoalRow]) -> Block {
+    table(
+        &["goal", "channel", "value", "bound", "result"],
+        rows.iter()
+            .map(|r| {
+                vec![
+                    r.goal.into(),
+                    r.channel.clone(),
+                    sci(r.value),
+                    sci(Some(r.bound)),
+                    if r.pass { "pass" } else { "**FAIL**" }.into(),
+                ]
+            })
+            .collect(),
+    )
+}
+
+/// Robustness statistics over trials.
+pub fn stats_block(stats: &[MetricStats]) -> Block {
+    table(
+        &[
+            "metric",
+            "undefined",
+            "worst",
+            "mean",
+            "p50",
+            "p90",
+            "p95",
+            "p99",
+        ],
+        stats
+            .iter()
+            .map(|s| {
+                vec![
+                    s.metric.clone(),
+                    s.undefined.to_string(),
+                    sci(s.worst),
+                    sci(s.mean),
+                    sci(s.p50),
+                    sci(s.p90),
+                    sci(s.p95),
+                    sci(s.p99),
+                ]
+            })
+            .collect(),
+    )
+}
+
+/// Stability margins of named loops (e.g. one per input and grid point).
+pub fn margins_block(loops: &[(String, Margins)]) -> Block {
+    table(
+        &[
+            "loop",
+            "gain crossover [rad/s]",
+            "phase margin [°]",
+            "phase crossover [rad/s]",
+            "gain margin [dB]",
+        ],
+        loops
+            .iter()
+            .map(|(name, m)| {
+                vec![
+                    name.clone(),
+                    num(m.gain_crossover_rad_s),
+                    num(m.phase_margin_deg),
+                    num(m.phase_crossover_rad_s),
+                    num(m.gain_margin_db),
+                ]
+            })
+            .collect(),
+    )
+}

@@ -1,0 +1,150 @@
+//! The Bode plot of a discrete loop, with its gain and phase margins marked.
+
+use super::axes::{draw_line, padded, ticks};
+use super::freq::{BodeData, Margins};
+use super::render::{Figure, de, render};
+use super::style;
+use super::{PlotError, PlotSummary};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+struct BodeFigure<'a> {
+    title: &'a str,
+    data: &'a BodeData,
+    margins: &'a Margins,
+}
+
+impl Figure for BodeFigure<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<PlotSummary, String> {
+        let d = self.data;
+        let m = self.margins;
+        let (w0, w1) = (d.omega[0], d.omega[d.omega.len() - 1]);
+        let areas = root.split_evenly((2, 1));
+        let finite = |v: &[f64]| {
+            v.iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .collect::<Vec<_>>()
+        };
+        let mags = finite(&d.mag_db);
+        let phases = finite(&d.phase_deg);
+        let range = |v: &[f64], extra: f64| {
+            let lo = v.iter().copied().fold(extra, f64::min);
+            let hi = v.iter().copied().fold(extra, f64::max);
+            padded(lo, hi)
+        };
+        let (mlo, mhi) = range(&mags, 0.0);
+        let (plo, phi) = range(&phases, -180.0);
+        let pm_text = match (m.phase_margin_deg, m.gain_crossover_rad_s) {
+            (Some(pm), Some(w)) => format!("PM = {pm:.1}° at {w:.3} rad/s"),
+            _ => "PM: no gain crossover".into(),
+        };
+        let gm_text = match (m.gain_margin_db, m.phase_crossover_rad_s) {
+            (Some(gm), Some(w)) => format!("GM = {gm:.1} dB at {w:.3} rad/s"),
+            _ => "GM: no phase crossover".into(),
+        };
+        let mut series = 0;
+        for (k, area) in areas.iter().enumerate() {
+            let (caption, ylab, lo, hi) = if k == 0 {
+                (format!("{} — {gm_text}", self.title), "|L| [dB]", mlo, mhi)
+            } else {
+                (pm_text.clone(), "∠L [deg]", plo, phi)
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, ("sans-serif", style::CAPTION_SIZE))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(80)
+                .build_cartesian_2d((w0..w1).log_scale(), lo..hi)
+                .map_err(de)?;
+            chart
+                .configure_mesh()
+                .x_desc("ω [rad/s]")
+                .y_desc(ylab)
+                .y_label_formatter(&ticks(lo, hi))
+                .label_style(("sans-serif", style::FONT_SIZE))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(de)?;
+            let (ys, level, label) = if k == 0 {
+                (&d.mag_db, 0.0, "L(e^jωT)")
+            } else {
+                (&d.phase_deg, -180.0, "∠L(e^jωT)")
+            };
+            let pts: Vec<(f64, f64)> = d
+                .omega
+                .iter()
+                .zip(ys.iter())
+                .filter(|(_, y)| y.is_finite())
+                .map(|(w, y)| (*w, *y))
+                .collect();
+            draw_line(&mut chart, pts, style::colour(0), 2, None, label)?;
+            series += 1;
+            let grey = RGBColor(110, 110, 110);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(w0, level), (w1, level)],
+                    6,
+                    4,
+                    grey.stroke_width(1),
+                ))
+                .map_err(de)?;
+            // Mark the crossovers: a vertical line at each, the margin as a bar.
+            let marks = [
+                (m.gain_crossover_rad_s, style::colour(1)),
+                (m.phase_crossover_rad_s, style::colour(2)),
+            ];
+            for (w, c) in marks.iter().filter_map(|(w, c)| w.map(|w| (w, *c))) {
+                chart
+                    .draw_series(LineSeries::new(vec![(w, lo), (w, hi)], c.stroke_width(1)))
+                    .map_err(de)?;
+            }
+            if let (0, Some(w), Some(gm)) = (k, m.phase_crossover_rad_s, m.gain_margin_db) {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(w, 0.0), (w, -gm)],
+                        style::colour(2).stroke_width(4),
+                    ))
+                    .map_err(de)?;
+            }
+            if let (1, Some(w), Some(pm)) = (k, m.gain_crossover_rad_s, m.phase_margin_deg) {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(w, -180.0), (w, -180.0 + pm)],
+                        style::colour(1).stroke_width(4),
+                    ))
+                    .map_err(de)?;
+            }
+        }
+        Ok(PlotSummary { series, panels: 2 })
+    }
+}
+
+/// Draw magnitude and phase of `data` with the margins marked: a vertical line at the gain
+/// crossover (orange) and at the phase crossover (green), the margins as thick bars from the
+/// 0 dB / −180° lines, their values in the panel captions.
+pub fn draw_bode(
+    title: &str,
+    data: &BodeData,
+    margins: &Margins,
+    path: &Path,
+) -> Result<PlotSummary, PlotError> {
+    if data.omega.len() < 2 {
+        return Err(PlotError::Loop(
+            "Bode plot needs at least two frequencies".into(),
+        ));
+    }
+    render(
+        &BodeFigure {
+            title,
+            data,
+            margins,
+        },
+        path,
+        (style::WIDTH, 2 * style::PANEL_HEIGHT),
+    )
+}

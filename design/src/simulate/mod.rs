@@ -1,0 +1,251 @@
+//! Closed-loop simulation: `model`'s nonlinear plant ([`model::SimRig`], with the rig's sensor
+//! noise, ADC and DAC quantisation) under `ctl`'s [`ctl::Runner`] at the artifact's period —
+//! the same controller code `rtd` runs on the rig.
+//!
+//! Each sample k, at t = k·T_s: read the sensors, run the controller, write the voltages and
+//! advance the plant by T_s (zero-order hold). A fault latches: from then on the output is the
+//! safe 0 V and the fault word keeps its bits, as the daemon does.
+
+use crate::run::{RunRow, RunSchema, RunWriter};
+use ctl::{Artifact, Reference, Runner};
+use model::{Rig, SimRig};
+use std::io::Write;
+
+mod examples;
+mod linear;
+
+pub use examples::{ServoExample, flex_example, servo_example};
+pub use linear::{LinearSim, simulate_linear};
+
+/// What can go wrong before or while simulating.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
+    #[error(transparent)]
+    Ctl(#[from] ctl::CtlError),
+    #[error(transparent)]
+    Run(#[from] crate::run::RunError),
+    /// The controller was designed for another rig layout.
+    #[error("the controller does not fit the rig {rig}: {what}")]
+    Mismatch { rig: String, what: String },
+    #[error("{what} = {value} is not valid: {expected}")]
+    Option {
+        what: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+}
+
+/// How to run one simulation (the plant's fidelity is in the [`Rig`] itself).
+#[derive(Debug, Clone)]
+pub struct SimSpec {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// The true payload on the simulated rig, unknown to the controller (None: the rig's nominal).
+    pub plant_payload: Option<f64>,
+    /// Constant joint torque disturbance, N·m, applied from `disturbance_at` on.
+    pub disturbance: Vec<f64>,
+    pub disturbance_at: f64,
+    /// When the disturbance ends, s (infinity: never).
+    pub disturbance_until: f64,
+    /// Initial plant state x = [z; ż] (None: at rest at the equilibrium of θ = 0).
+    pub initial: Option<Vec<f64>>,
+    /// Added to the initial plant state (after `initial`): imperfect initial conditions, e.g.
+    /// an initial deflection and velocity of the modes.
+    pub initial_offset: Option<Vec<f64>>,
+    /// The payload the controller schedules on, kg (None: the first grid value).
+    pub controller_payload: Option<f64>,
+    /// Start the estimator at this prediction x̂(0|−1), integrator at 0, instead of the bumpless
+    /// fit to the first measurement (an estimator started off).
+    pub estimator_start: Option<Vec<f64>>,
+    /// Conditional-integration anti-windup in the controller (on in every real use).
+    pub anti_windup: bool,
+}
+
+impl SimSpec {
+    pub fn new(duration: f64, seed: u64) -> Self {
+        SimSpec {
+            duration,
+            seed,
+            plant_payload: None,
+            disturbance: Vec::new(),
+            disturbance_at: 0.0,
+            disturbance_until: f64::INFINITY,
+            initial: None,
+            initial_offset: None,
+            controller_payload: None,
+            estimator_start: None,
+            anti_windup: true,
+        }
+    }
+}
+
+/// A summary of a finished simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSummary {
+    pub samples: usize,
+    /// OR of every fault word seen (0: no fault).
+    pub faults: u32,
+    /// Time of the first fault, s.
+    pub first_fault_t: Option<f64>,
+    /// The plant's true tip angle of each joint at every sample (the run logs the estimate).
+    pub true_tip: Vec<Vec<f64>>,
+}
+
+/// Checks that the artifact's channels are the rig's.
+fn check_fit(rig: &Rig, sim: &SimRig, art: &Artifact) -> Result<(), SimError> {
+    let mismatch = |what: String| SimError::Mismatch {
+        rig: rig.name.clone(),
+        what,
+    };
+    let names: Vec<&str> = sim.measurements().iter().map(|s| s.name.as_str()).collect();
+    let art_names: Vec<&str> = art.measurements.iter().map(|s| s.name.as_str()).collect();
+    if names != art_names {
+        return Err(mismatch(format!(
+            "measurements {art_names:?}, the rig has {names:?}"
+        )));
+    }
+    if art.inputs.len() != sim.n_inputs() {
+        return Err(mismatch(format!(
+            "{} inputs, the rig has {}",
+            art.inputs.len(),
+            sim.n_inputs()
+        )));
+    }
+    Ok(())
+}
+
+/// Simulates `rig` under the controller `art` following `reference`, writing every sample to
+/// `out` (a run file with [`RunSchema::from_artifact`]'s columns).
+pub fn simulate<W: Write>(
+    rig: &Rig,
+    art: &Artifact,
+    reference: Reference,
+    spec: &SimSpec,
+    out: &mut RunWriter<W>,
+) -> Result<SimSummary, SimError> {
+    if !(spec.duration.is_finite() && spec.duration > 0.0) {
+        return Err(SimError::Option {
+            what: "duration",
+            value: spec.duration,
+            expected: "a positive number of seconds",
+        });
+    }
+    let mut sim = SimRig::new(rig, spec.seed)?;
+    check_fit(rig, &sim, art)?;
+    if let Some(m) = spec.plant_payload {
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(SimError::Option {
+                what: "plant payload",
+                value: m,
+                expected: "a mass ≥ 0 kg",
+            });
+        }
+        sim.set_payload(m);
+    }
+    if let Some(x) = &spec.initial {
+        sim.set_initial(x);
+    }
+    if let Some(dx) = &spec.initial_offset {
+        let x: Vec<f64> = sim
+            .state()
+            .iter()
+            .zip(dx.iter().chain(std::iter::repeat(&0.0)))
+            .map(|(a, b)| a + b)
+            .collect();
+        sim.set_initial(&x);
+    }
+    let mut runner = Runner::new(art, reference)?;
+    runner.controller_mut().set_anti_windup(spec.anti_windup);
+    if let Some(m) = spec.controller_payload {
+        runner
+            .controller_mut()
+            .set_payload(m)
+            .map_err(|_| SimError::Option {
+                what: "controller payload",
+                value: m,
+                expected: "a finite mass in kg",
+            })?;
+    }
+
+    let (p, m) = (art.measurements.len(), art.inputs.len());
+    let mut y = vec![0.0; p];
+    let mut u = vec![0.0; m];
+    let ts = art.ts;
+    let samples = (spec.duration / ts).round() as usize;
+    let mut summary = SimSummary {
+        samples,
+        faults: 0,
+        first_fault_t: None,
+        true_tip: Vec::with_capacity(samples),
+    };
+    let mut tip = vec![0.0; art.joint_angle_measurement.len()];
+    let period_ns = ctl::runner::period_ns(ts);
+    for k in 0..samples {
+        // The daemon's clock arithmetic, so that the reference sees the same t as on the rig.
+        let t = ctl::runner::controller_time(k as u64 * period_ns);
+        if !spec.disturbance.is_empty() && t >= spec.disturbance_at {
+            if t < spec.disturbance_until {
+                sim.set_disturbance(&spec.disturbance);
+            } else {
+                sim.set_disturbance(&[]);
+            }
+        }
+        sim.read(&mut y);
+        sim.tip_angles(&mut tip);
+        summary.true_tip.push(tip.clone());
+        if k == 0 {
+            runner.start(&y);
+            if let Some(x) = &spec.estimator_start {
+                let cz = runner.controller().dims().cz;
+                runner
+                    .controller_mut()
+                    .init_state(x, &vec![0.0; cz])
+                    .map_err(|f| SimError::Mismatch {
+                        rig: rig.name.clone(),
+                        what: format!("estimator start: {f:?}"),
+                    })?;
+            }
+        }
+        if summary.faults == 0
+            && let Err(f) = runner.step(t, &y, &mut u)
+        {
+            summary.faults |= f.bit();
+            summary.first_fault_t = Some(t);
+        }
+        if summary.faults != 0 {
+            u.fill(0.0);
+        }
+        let c = runner.controller();
+        out.write_row(&RunRow {
+            t,
+            refs: runner.reference(),
+            y: &y,
+            u: &u,
+            xhat: c.estimate(),
+            yc: c.controlled(),
+            sched: c.scheduling_point(),
+            fault: summary.faults,
+            payload_est: c.payload(),
+            payload_conf: 0.0,
+        })?;
+        sim.write(&u, ts);
+    }
+    Ok(summary)
+}
+
+/// [`simulate`] into memory, read back as a [`crate::run::Run`] (for evaluation and robustness).
+pub fn simulate_to_run(
+    rig: &Rig,
+    art: &Artifact,
+    reference: Reference,
+    spec: &SimSpec,
+) -> Result<(crate::run::Run, SimSummary), SimError> {
+    let mut w = RunWriter::new(Vec::new(), RunSchema::from_artifact(art))?;
+    let summary = simulate(rig, art, reference, spec, &mut w)?;
+    let text = String::from_utf8(w.into_inner()?).unwrap_or_default();
+    Ok((crate::run::Run::parse(&text, "simulation")?, summary))
+}

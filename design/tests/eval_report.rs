@@ -1,0 +1,63 @@
+//! Report building blocks: Markdown and HTML renderings of the evaluation tables.
+
+#[path = "eval_support.rs"]
+mod support;
+
+use design::eval::report::{
+    Block, Document, goals_block, margins_block, metrics_blocks, stats_block,
+};
+use design::eval::{Goals, check, evaluate, summarize};
+use design::plot::Margins;
+use design::run::Run;
+
+#[test]
+fn report_renders_every_table_in_markdown_and_html() {
+    let m = evaluate(&Run::parse(&support::Synth::default().csv(), "r.csv").unwrap()).unwrap();
+    let rows = check(
+        &m,
+        &Goals::parse("[goals]\nsettling_time_s = 0.1\npeak_u_v = 10\n", "d").unwrap(),
+    );
+    let mut doc = Document::new("1DOF <horizontal> & co");
+    doc.push(Block::Heading(2, "Evaluation".into()));
+    for b in metrics_blocks(&m) {
+        doc.push(b);
+    }
+    doc.push(goals_block(&rows));
+    doc.push(stats_block(&summarize(&[m.clone(), m.clone()])));
+    let margins = Margins {
+        gain_crossover_rad_s: Some(20.0),
+        phase_margin_deg: Some(45.0),
+        phase_crossover_rad_s: None,
+        gain_margin: None,
+        gain_margin_db: None,
+    };
+    doc.push(margins_block(&[("u|motor1".into(), margins)]));
+    doc.push(Block::Figure {
+        path: "step.svg".into(),
+        caption: "step response".into(),
+    });
+    doc.push(Block::Code("a < b".into()));
+
+    let md = doc.to_markdown();
+    assert!(md.starts_with("# 1DOF <horizontal> & co\n"));
+    assert!(md.contains("\n## Evaluation\n"));
+    // Tables: joints, strain, inputs, goals, stats, margins → 6 separator rows.
+    assert_eq!(md.matches("\n|---|").count(), 6, "{md}");
+    assert!(md.contains("| settling_time_s | theta1 |") && md.contains("**FAIL**"));
+    assert!(
+        md.contains("| u\\|motor1 | 20.0000 | 45.0000 | – | – |"),
+        "{md}"
+    );
+    assert!(md.contains("![step response](step.svg)"));
+
+    let html = doc.to_html();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
+    assert!(html.contains("<h1>1DOF &lt;horizontal&gt; &amp; co</h1>"));
+    assert_eq!(html.matches("<table>").count(), 6);
+    assert_eq!(html.matches("<tr>").count(), html.matches("</tr>").count());
+    // Header + one row per goal.
+    let goals_html = html.split("<table>").nth(4).unwrap();
+    assert_eq!(goals_html.matches("<tr>").count(), 1 + rows.len());
+    assert!(html.contains("<pre>a &lt; b</pre>"));
+    assert!(html.contains("<img src=\"step.svg\""));
+}

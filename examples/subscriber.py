@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""Subscribe to a flexarm rig's telemetry from Python (iceoryx2, zero copy).
+
+    pip install -r examples/requirements.txt
+    python3 examples/subscriber.py --rig rig1dof-horizontal --count 1000
+
+Prints one line per sample (seq, time, state, first measurements and inputs) and, at the end,
+a summary; with --json a single JSON object instead. Samples lost by this subscriber show as
+gaps in seq. The layout mirrors include/flexarm_telemetry.h (docs/telemetry.md); the daemon
+creates the service, this script only opens it, waiting up to --timeout seconds for it.
+"""
+
+import argparse
+import ctypes
+import json
+import sys
+import time
+
+import iceoryx2 as iox2
+
+MAX_Y, MAX_U, MAX_X, MAX_J, MAX_S = 16, 4, 64, 2, 3
+SAMPLE_VERSION = 1
+STATES = ["idle", "armed", "running", "stopping", "safe", "fault"]
+
+
+class Sample(ctypes.Structure):
+    """flexarm_sample: iceoryx2 type FlexarmTelemetryV1, 816 bytes."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("compute_ns", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_ns", ctypes.c_uint64),
+        ("wakeup_latency_ns", ctypes.c_int64),
+        ("overruns", ctypes.c_uint64),
+        ("fault", ctypes.c_uint32),
+        ("state", ctypes.c_uint8),
+        ("n_y", ctypes.c_uint8),
+        ("n_u", ctypes.c_uint8),
+        ("n_x", ctypes.c_uint8),
+        ("n_j", ctypes.c_uint8),
+        ("n_s", ctypes.c_uint8),
+        ("_pad", ctypes.c_uint8 * 6),
+        ("reference", ctypes.c_double * MAX_J),
+        ("y", ctypes.c_double * MAX_Y),
+        ("u", ctypes.c_double * MAX_U),
+        ("x_hat", ctypes.c_double * MAX_X),
+        ("y_c", ctypes.c_double * (2 * MAX_J)),
+        ("sched", ctypes.c_double * MAX_S),
+        ("payload_est", ctypes.c_double),
+        ("payload_conf", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon publishes under."""
+        return "FlexarmTelemetryV1"
+
+    def decode(self) -> dict:
+        """The meaningful entries as plain Python values."""
+        n_j = min(self.n_j, MAX_J)
+        return {
+            "version": self.version,
+            "seq": self.seq,
+            "t": self.t_ns / 1e9,
+            "state": STATES[self.state] if self.state < len(STATES) else self.state,
+            "fault": self.fault,
+            "wakeup_latency_ns": self.wakeup_latency_ns,
+            "compute_ns": self.compute_ns,
+            "reference": list(self.reference[:n_j]),
+            "y": list(self.y[: min(self.n_y, MAX_Y)]),
+            "u": list(self.u[: min(self.n_u, MAX_U)]),
+            "x_hat": list(self.x_hat[: min(self.n_x, MAX_X)]),
+            "y_c": list(self.y_c[: 2 * n_j]),
+            "sched": list(self.sched[: min(self.n_s, MAX_S)]),
+            "payload_est": self.payload_est,
+            "payload_conf": self.payload_conf,
+        }
+
+
+assert ctypes.sizeof(Sample) == 816 and ctypes.alignment(Sample) == 8
+
+
+def open_service(node, rig: str, timeout: float):
+    """Opens flexarm/<rig>/telemetry, retrying until the daemon has created it."""
+    name = iox2.ServiceName.new(f"flexarm/{rig}/telemetry")
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return node.service_builder(name).publish_subscribe(Sample).open()
+        except Exception as e:  # the service does not exist yet
+            if time.monotonic() > deadline:
+                raise SystemExit(f"subscriber.py: flexarm/{rig}/telemetry not available after {timeout} s: {e}")
+            time.sleep(0.01)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rig", required=True, help="rig name (services flexarm/<rig>/...)")
+    ap.add_argument("--count", type=int, default=0, help="stop after N samples (0: run until Ctrl-C)")
+    ap.add_argument("--timeout", type=float, default=10.0, help="give up after S seconds without the count")
+    ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
+    args = ap.parse_args()
+
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
+    node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
+    service = open_service(node, args.rig, args.timeout)
+    subscriber = service.subscriber_builder().create()
+
+    received, lost, first, last, kept = 0, 0, None, None, []
+    deadline = time.monotonic() + args.timeout
+    try:
+        while (args.count == 0 or received < args.count) and time.monotonic() < deadline:
+            sample = subscriber.receive()
+            if sample is None:
+                node.wait(iox2.Duration.from_millis(1))
+                continue
+            s = sample.payload().contents
+            d = s.decode()
+            if last is not None and s.seq > last + 1:
+                lost += s.seq - last - 1
+            first = s.seq if first is None else first
+            last = s.seq
+            received += 1
+            if len(kept) < 5:
+                kept.append(d)
+            if not args.json:
+                print(f"seq {d['seq']} t {d['t']:.4f} s {d['state']} y {d['y'][:3]} u {d['u']}")
+    except iox2.NodeWaitFailure:
+        pass  # Ctrl-C / SIGTERM
+    summary = {"received": received, "lost": lost, "first_seq": first, "last_seq": last, "samples": kept}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{received} samples, {lost} lost, seq {first}..{last}", file=sys.stderr)
+    return 0 if args.count == 0 or received >= args.count else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

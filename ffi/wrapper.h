@@ -1,0 +1,2 @@
+/* The one header bindgen reads: the system's comedilib.h (Debian libcomedi-dev). */
+#include <comedilib.h>

@@ -1,0 +1,404 @@
+//! ẋ = f(x, u): assembly of M(z), the convective and gravity forces (floating-frame form, see
+//! `inertia`), the elastic, damping and joint forces, and the in-place Cholesky solve of M z̈ = rhs.
+//! Allocation-free after [`Workspace::new`].
+
+use super::ArmModel;
+use super::point::{Frame, eval_point};
+use crate::linalg::cholesky_solve_in_place;
+
+/// A derivative x, u, dist ↦ ẋ with the contract of [`ArmModel::deriv`].
+pub(crate) type DerivFn = fn(&ArmModel, &mut Workspace, &[f64], &[f64], &[f64], &mut [f64]) -> bool;
+
+/// Preallocated buffers for [`ArmModel::deriv`], [`ArmModel::energy`] and [`ArmModel::rk4_step`].
+/// A workspace belongs to the arm it was made for (that arm's payload may change; its masses and
+/// shapes may not).
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    pub(crate) m: Vec<f64>,
+    pub(crate) rhs: Vec<f64>,
+    /// Σ m g J_yᵀ (the gradient of the gravity potential) after an assembly.
+    pub(crate) grav: Vec<f64>,
+    pub(crate) jx: Vec<f64>,
+    pub(crate) jy: Vec<f64>,
+    pub(crate) zero: Vec<f64>,
+    pub(crate) jo2: [Vec<f64>; 2],
+    pub(crate) ja1: Vec<f64>,
+    pub(crate) ja2: Vec<f64>,
+    /// M_ψψ q of the current link, B_c, and J_b = Rᵀ J_O (floating-frame assembly).
+    mq: Vec<f64>,
+    bc: Vec<f64>,
+    jb: [Vec<f64>; 2],
+    /// ½m_t J_b0, v and ½m_t J_b1 + B_c of the rank-2 updates of link 2's M.
+    wv: [Vec<f64>; 3],
+    /// M_c0 + m_p M_c1 for the payload `m_const_payload` it was last formed at (NaN: never).
+    m_const: Vec<f64>,
+    m_const_payload: f64,
+    stage: [Vec<f64>; 4],
+    xtmp: Vec<f64>,
+}
+
+impl Workspace {
+    pub fn new(arm: &ArmModel) -> Workspace {
+        let n = arm.ndof;
+        let mut ja1 = vec![0.0; n];
+        ja1[0] = 1.0;
+        let mut ja2 = ja1.clone();
+        if arm.links.len() == 2 {
+            ja2[1] = 1.0;
+            let l1 = &arm.links[0];
+            for (k, s) in l1.tip_slope.iter().enumerate() {
+                ja2[l1.offset + k] = *s;
+            }
+        }
+        let ns = 2 * n;
+        Workspace {
+            m: vec![0.0; n * n],
+            rhs: vec![0.0; n],
+            grav: vec![0.0; n],
+            jx: vec![0.0; n],
+            jy: vec![0.0; n],
+            zero: vec![0.0; n],
+            jo2: [vec![0.0; n], vec![0.0; n]],
+            ja1,
+            ja2,
+            mq: vec![0.0; n],
+            bc: vec![0.0; n],
+            jb: [vec![0.0; n], vec![0.0; n]],
+            wv: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            m_const: vec![0.0; n * n],
+            m_const_payload: f64::NAN,
+            stage: [vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]],
+            xtmp: vec![0.0; ns],
+        }
+    }
+}
+
+/// One link's configuration-dependent sums (payload included when it rides on this link).
+struct LinkSums {
+    /// m_t, S_x, S·q, S·q̇, qᵀM_ψψq, qᵀM_ψψq̇.
+    mt: f64,
+    sx: f64,
+    sq: f64,
+    sqd: f64,
+    qmq: f64,
+    qmqd: f64,
+}
+
+impl ArmModel {
+    /// The sums of link `j` at (q, q̇) with a point mass `tip` at its tip; writes M_ψψ q into `mq` and
+    /// B_c into `bc`.
+    fn link_sums(
+        &self,
+        j: usize,
+        tip: f64,
+        z: &[f64],
+        zd: &[f64],
+        mq: &mut [f64],
+        bc: &mut [f64],
+    ) -> LinkSums {
+        let l = &self.links[j];
+        let li = &self.inertia.links[j];
+        let n = l.basis.n();
+        let q = &z[l.offset..l.offset + n];
+        let qd = &zd[l.offset..l.offset + n];
+        let (mut wl, mut wdl, mut sq, mut sqd) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..n {
+            wl += l.tip_psi[k] * q[k];
+            wdl += l.tip_psi[k] * qd[k];
+            sq += li.s[k] * q[k];
+            sqd += li.s[k] * qd[k];
+        }
+        let (mut qmq, mut qmqd) = (0.0, 0.0);
+        for a in 0..n {
+            let row = &li.mpp[a * n..(a + 1) * n];
+            let mut v = tip * wl * l.tip_psi[a];
+            for b in 0..n {
+                v += row[b] * q[b];
+            }
+            mq[a] = v;
+            qmq += q[a] * v;
+            qmqd += qd[a] * v;
+        }
+        for (r, out) in bc.iter_mut().enumerate() {
+            *out = li.bc[r] + tip * li.bc_tip[r];
+        }
+        LinkSums {
+            mt: li.mass + tip,
+            sx: li.sx + tip * l.length,
+            sq: sq + tip * wl,
+            sqd: sqd + tip * wdl,
+            qmq,
+            qmqd,
+        }
+    }
+
+    /// Fill `ws.m` (lower triangle, with the rotational part), `ws.rhs` = −Σ m Jᵀ J̇ż and `ws.grav` =
+    /// ∂V_g/∂z at (z, ż), in the floating-frame form of `inertia`. Returns the gravity potential
+    /// V_g = Σ m g p_y.
+    pub(crate) fn assemble(&self, z: &[f64], zd: &[f64], ws: &mut Workspace) -> f64 {
+        let n = self.ndof;
+        let g = self.gravity;
+        let p = self.payload;
+        let Workspace {
+            m,
+            rhs,
+            grav,
+            zero,
+            jo2,
+            ja1,
+            mq,
+            bc,
+            jb,
+            wv,
+            m_const,
+            m_const_payload,
+            ..
+        } = ws;
+        if m_const_payload.to_bits() != p.to_bits() {
+            for ((mc, c0), c1) in m_const
+                .iter_mut()
+                .zip(&self.inertia.m_c0)
+                .zip(&self.inertia.m_c1)
+            {
+                *mc = c0 + p * c1;
+            }
+            *m_const_payload = p;
+        }
+        m.copy_from_slice(m_const);
+        let last = self.links.len() - 1;
+
+        // Link 1: fixed origin, J_α = e_1.
+        let l1 = &self.links[0];
+        let tip1 = if last == 0 { p } else { 0.0 };
+        let s1 = self.link_sums(0, tip1, z, zd, mq, bc);
+        let (s, c) = z[0].sin_cos();
+        let ad = zd[0];
+        m[0] += s1.qmq;
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs[0] -= 2.0 * ad * s1.qmqd;
+        let n1 = l1.basis.n();
+        for (r, mk) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(&mq[..n1]) {
+            *r += ad * ad * mk;
+        }
+        for (gr, b) in grav.iter_mut().zip(bc.iter()) {
+            *gr = g * c * b;
+        }
+        grav[0] -= g * s * s1.sq;
+        let mut vg = g * (s * s1.sx + c * s1.sq);
+        if last == 0 {
+            return vg;
+        }
+
+        // Link 2: origin at link 1's tip, α = θ_b1 + w_1'(L_1) + θ_b2.
+        let f1 = Frame {
+            o: [0.0; 2],
+            jo: [zero, zero],
+            ao: [0.0; 2],
+            cs: [c, s],
+            alpha_dot: ad,
+            j_alpha: ja1,
+        };
+        let (o, ao) = {
+            let [a, b] = jo2;
+            eval_point(&f1, l1.length, &l1.tip_psi, l1.offset, z, zd, a, b)
+        };
+        let l2 = &self.links[1];
+        let ja = &self.inertia.links[1].j_alpha[..n];
+        let (mut alpha, mut ad) = (0.0, 0.0);
+        for ((j, q), qd) in ja.iter().zip(z).zip(zd) {
+            alpha += j * q;
+            ad += j * qd;
+        }
+        let s2 = self.link_sums(1, p, z, zd, mq, bc);
+        let (s, c) = alpha.sin_cos();
+        let (jox, joy) = (&jo2[0][..n], &jo2[1][..n]);
+        let [jb0, jb1] = jb;
+        let [w0, v, w1] = wv;
+        let (jb0, jb1, w0, v, w1, bc) = (
+            &mut jb0[..n],
+            &mut jb1[..n],
+            &mut w0[..n],
+            &mut v[..n],
+            &mut w1[..n],
+            &bc[..n],
+        );
+        // M += m_t(J_b0J_b0ᵀ + J_b1J_b1ᵀ) − (S·q) sym(J_b0J_αᵀ) + sym(J_b1B_cᵀ) + qᵀM_ψψq J_αJ_αᵀ
+        //    = sym(J_b0 w0ᵀ) + sym(J_α vᵀ) + sym(J_b1 w1ᵀ) with w0 = ½m_t J_b0,
+        // v = ½qᵀM_ψψq J_α − (S·q) J_b0, w1 = ½m_t J_b1 + B_c (J_OᵀJ_O = J_bᵀJ_b as R is a rotation).
+        let hm = 0.5 * s2.mt;
+        let hq = 0.5 * s2.qmq;
+        for r in 0..n {
+            jb0[r] = c * jox[r] + s * joy[r];
+            jb1[r] = -s * jox[r] + c * joy[r];
+            w0[r] = hm * jb0[r];
+            v[r] = hq * ja[r] - s2.sq * jb0[r];
+            w1[r] = hm * jb1[r] + bc[r];
+        }
+        for (r, row) in m.chunks_exact_mut(n).enumerate() {
+            let (b0r, b1r, jar) = (jb0[r], jb1[r], ja[r]);
+            let (w0r, vr, w1r) = (w0[r], v[r], w1[r]);
+            let k = r + 1;
+            for ((((((out, b0c), w0c), jac), vc), b1c), w1c) in row[..k]
+                .iter_mut()
+                .zip(&jb0[..k])
+                .zip(&w0[..k])
+                .zip(&ja[..k])
+                .zip(&v[..k])
+                .zip(&jb1[..k])
+                .zip(&w1[..k])
+            {
+                *out += b0r * w0c + w0r * b0c + jar * vc + vr * jac + b1r * w1c + w1r * b1c;
+            }
+        }
+        // Σ m Jᵀ a_p with Σmv and a_O in the link frame.
+        let mv0 = -2.0 * ad * s2.sqd - ad * ad * s2.sx;
+        let mv1 = -ad * ad * s2.sq;
+        let ab0 = c * ao[0] + s * ao[1];
+        let ab1 = -s * ao[0] + c * ao[1];
+        let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd;
+        let (ao0, ao1) = (s2.mt * ao[0], s2.mt * ao[1]);
+        let (gm, gs, gc) = (g * s2.mt, g * s * s2.sq, g * c);
+        for r in 0..n {
+            rhs[r] -= jox[r] * ao0
+                + joy[r] * ao1
+                + jb0[r] * mv0
+                + jb1[r] * mv1
+                + ka * ja[r]
+                + ab1 * bc[r];
+            grav[r] += gm * joy[r] - gs * ja[r] + gc * bc[r];
+        }
+        let n2 = l2.basis.n();
+        for (r, mk) in rhs[l2.offset..l2.offset + n2].iter_mut().zip(&mq[..n2]) {
+            *r += ad * ad * mk;
+        }
+        vg += g * (s2.mt * o[1] + s * s2.sx + c * s2.sq);
+        vg
+    }
+
+    /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − D ż and at each
+    /// joint b_u u − c θ̇ − τ_f(θ̇) + τ_dist.
+    pub(crate) fn add_forces(
+        &self,
+        z: &[f64],
+        zd: &[f64],
+        u: &[f64],
+        dist: &[f64],
+        rhs: &mut [f64],
+    ) {
+        let n = self.ndof;
+        // K and D are block diagonal, one block per link.
+        for l in &self.links {
+            let span = l.offset..l.offset + l.basis.n();
+            for r in span.clone() {
+                let mut s = 0.0;
+                for c in span.clone() {
+                    s += self.k[r * n + c] * z[c] + self.d[r * n + c] * zd[c];
+                }
+                rhs[r] -= s;
+            }
+        }
+        for (j, jb) in self.joints.iter().enumerate() {
+            let a = &jb.actuator;
+            let mut t =
+                a.torque_gain * u[j] - a.damping * zd[j] + dist.get(j).copied().unwrap_or(0.0);
+            if self.friction {
+                t -= a.friction(zd[j], self.friction_smoothing);
+            }
+            rhs[j] += t;
+        }
+    }
+
+    /// ẋ = f(x, u) with a constant joint torque disturbance `dist` (N·m, may be empty). Returns false if
+    /// the mass matrix lost positive definiteness (non-finite state).
+    pub fn deriv(
+        &self,
+        ws: &mut Workspace,
+        x: &[f64],
+        u: &[f64],
+        dist: &[f64],
+        xdot: &mut [f64],
+    ) -> bool {
+        let n = self.ndof;
+        let (z, zd) = x.split_at(n);
+        self.assemble(z, zd, ws);
+        for r in 0..n {
+            ws.rhs[r] -= ws.grav[r];
+        }
+        self.add_forces(z, zd, u, dist, &mut ws.rhs);
+        let ok = cholesky_solve_in_place(&mut ws.m, &mut ws.rhs, n);
+        xdot[..n].copy_from_slice(zd);
+        xdot[n..].copy_from_slice(&ws.rhs);
+        ok
+    }
+
+    /// Total mechanical energy T + V_elastic + V_gravity = ½żᵀM(z)ż + ½qᵀKq + Σ m g p_y, J.
+    pub fn energy(&self, ws: &mut Workspace, x: &[f64]) -> f64 {
+        let (z, zd) = x.split_at(self.ndof);
+        let vg = self.assemble(z, zd, ws);
+        self.kinetic_elastic(ws, z, zd) + vg
+    }
+
+    /// ½żᵀMż + ½qᵀKq from the lower triangle of an assembled `ws.m`.
+    pub(crate) fn kinetic_elastic(&self, ws: &Workspace, z: &[f64], zd: &[f64]) -> f64 {
+        let n = self.ndof;
+        let mut t = 0.0;
+        let mut ve = 0.0;
+        for r in 0..n {
+            for c in 0..=r {
+                let f = if r == c { 0.5 } else { 1.0 };
+                t += f * ws.m[r * n + c] * zd[r] * zd[c];
+            }
+            for c in 0..n {
+                ve += 0.5 * z[r] * self.k[r * n + c] * z[c];
+            }
+        }
+        t + ve
+    }
+
+    /// One classical RK4 step of length h with u and the disturbance held constant.
+    pub fn rk4_step(
+        &self,
+        ws: &mut Workspace,
+        x: &mut [f64],
+        u: &[f64],
+        dist: &[f64],
+        h: f64,
+    ) -> bool {
+        self.rk4_with(ws, x, u, dist, h, ArmModel::deriv)
+    }
+
+    /// One classical RK4 step through the derivative `f`.
+    pub(crate) fn rk4_with(
+        &self,
+        ws: &mut Workspace,
+        x: &mut [f64],
+        u: &[f64],
+        dist: &[f64],
+        h: f64,
+        f: DerivFn,
+    ) -> bool {
+        let ns = x.len();
+        let mut stages = std::mem::take(&mut ws.stage);
+        let mut xt = std::mem::take(&mut ws.xtmp);
+        let mut ok = f(self, ws, x, u, dist, &mut stages[0]);
+        for i in 0..ns {
+            xt[i] = x[i] + 0.5 * h * stages[0][i];
+        }
+        ok &= f(self, ws, &xt, u, dist, &mut stages[1]);
+        for i in 0..ns {
+            xt[i] = x[i] + 0.5 * h * stages[1][i];
+        }
+        ok &= f(self, ws, &xt, u, dist, &mut stages[2]);
+        for i in 0..ns {
+            xt[i] = x[i] + h * stages[2][i];
+        }
+        ok &= f(self, ws, &xt, u, dist, &mut stages[3]);
+        for i in 0..ns {
+            x[i] +=
+                h / 6.0 * (stages[0][i] + 2.0 * stages[1][i] + 2.0 * stages[2][i] + stages[3][i]);
+        }
+        ws.stage = stages;
+        ws.xtmp = xt;
+        ok
+    }
+}

@@ -1,0 +1,176 @@
+//! Rig descriptions and the parameter database, read in two stages: a raw serde mirror of the TOML
+//! (`raw`), then validation into a [`Rig`] that only holds sensible values (`validate`).
+//!
+//! A rig file names its parameter database (`params = "params.toml"`, relative to the rig file) and
+//! picks components from it by name; any pick may be a table `{ name = "…", field = value }` that
+//! overrides fields of the database entry. A top-level `[io]` table (the Comedi channel map, read by
+//! `rtd`) is accepted and ignored; every other unknown key is an error.
+
+mod components;
+mod db;
+mod raw;
+mod validate;
+
+pub use components::{Beam, Dac, Hub, Motor, Payload, Sensor};
+pub use db::{Kind, ParamDb};
+
+use crate::ModelError;
+use std::path::{Path, PathBuf};
+
+/// Standard gravity, m/s².
+pub const GRAVITY: f64 = 9.81;
+
+/// How the rig is mounted: in the horizontal plane (no gravity in the model) or the vertical plane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mounting {
+    Horizontal,
+    Vertical,
+}
+
+/// The beam discretisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BeamModel {
+    /// Assumed modes: the clamped-free eigenmodes of each link with its tip body (`modes_per_link` of them).
+    Modal,
+    /// Cubic Hermite finite elements (nodal deflection and slope), `elements` per link.
+    Fem { elements: usize },
+}
+
+/// Actuator model order (§19.4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActuatorOrder {
+    /// Eq. 19.1 with the rotor's reflected inertia N²J_m on the joint.
+    Second,
+    /// The fast part neglected: k1 u + k2 T_b + k3 θ̇_b = 0 (rotor inertia dropped, same torque law).
+    First,
+}
+
+/// The tuneable granularity of the model, as the lab's block library had it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fidelity {
+    /// 1..=5 (modal basis size; for FEM the number of link frequencies reported).
+    pub modes_per_link: usize,
+    pub beam: BeamModel,
+    pub actuator: ActuatorOrder,
+    /// Coulomb friction and stiction on or off (viscous friction is always part of eq. 19.1).
+    pub friction: bool,
+    /// Smoothing velocity v_s of the Coulomb sign, rad/s at the joint: sign(v) ≈ tanh(v/v_s).
+    pub friction_smoothing: f64,
+}
+
+/// One joint: hub, motor with tacho loop and gear, its pot and tacho, the DAC that drives it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub hub: Hub,
+    pub motor: Motor,
+    pub pot: Sensor,
+    pub tacho: Sensor,
+    pub dac: Dac,
+    /// Allowed joint angle [lo, hi], rad.
+    pub range: [f64; 2],
+}
+
+/// A strain gauge on a link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrainGauge {
+    pub sensor: Sensor,
+    /// Distance from the clamp, m (0 < position ≤ L).
+    pub position: f64,
+}
+
+/// One flexible link and its strain gauges.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub beam: Beam,
+    pub strain_gauges: Vec<StrainGauge>,
+}
+
+/// A validated rig: everything the model needs, SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rig {
+    pub name: String,
+    /// The rig file it came from.
+    pub file: PathBuf,
+    pub mounting: Mounting,
+    pub fidelity: Fidelity,
+    /// Nominal payload, kg.
+    pub payload: f64,
+    /// Largest payload the rig is designed for, kg.
+    pub payload_max: f64,
+    /// FNV-1a 64 of the rig text and the database text, hex.
+    pub digest: String,
+    pub joints: Vec<Joint>,
+    pub links: Vec<Link>,
+}
+
+impl Rig {
+    /// Number of joints (1 or 2); equals the number of links.
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+    /// The same rig with `n` modes per link (clamped to 1..=5).
+    pub fn with_modes(&self, n: usize) -> Rig {
+        let mut r = self.clone();
+        r.fidelity.modes_per_link = n.clamp(1, 5);
+        r
+    }
+    /// The same rig with Coulomb friction and stiction on or off.
+    pub fn with_friction(&self, on: bool) -> Rig {
+        let mut r = self.clone();
+        r.fidelity.friction = on;
+        r
+    }
+    /// The same rig with another beam model.
+    pub fn with_beam(&self, beam: BeamModel) -> Rig {
+        let mut r = self.clone();
+        r.fidelity.beam = beam;
+        r
+    }
+    /// The same rig with another nominal payload (kg; not range-checked here).
+    pub fn with_payload(&self, kg: f64) -> Rig {
+        let mut r = self.clone();
+        r.payload = kg;
+        r
+    }
+    /// Gravitational acceleration acting in the plane of motion: 0 horizontal, [`GRAVITY`] vertical.
+    pub fn gravity(&self) -> f64 {
+        match self.mounting {
+            Mounting::Horizontal => 0.0,
+            Mounting::Vertical => GRAVITY,
+        }
+    }
+}
+
+/// Read a rig file and the parameter database it names (relative to the rig file), apply the
+/// overrides and validate.
+pub fn load_rig(path: &Path) -> Result<Rig, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let raw = validate::parse_raw(&text, path)?;
+    let db_path = path.parent().unwrap_or(Path::new(".")).join(&raw.params);
+    let db = ParamDb::load(&db_path)?;
+    validate::build(raw, &text, path, &db)
+}
+
+/// Parse and validate a rig from its text against an already loaded database (`origin` names the
+/// rig in messages; its `params` key is not followed).
+pub fn parse_rig(text: &str, origin: &Path, db: &ParamDb) -> Result<Rig, ModelError> {
+    let raw = validate::parse_raw(text, origin)?;
+    validate::build(raw, text, origin, db)
+}
+
+/// FNV-1a, 64 bit: a stable digest for configs (not cryptographic).
+pub fn fnv1a64(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for &b in *p {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}

@@ -1,0 +1,206 @@
+//! Beam models: clamped-free roots, tip-mass modes, FEM convergence.
+#![allow(clippy::needless_range_loop)]
+
+use model::beam::{ClampedFree, FemMesh, TipBody, frequency_roots, tip_mass_frequency_equation};
+use model::linalg::gen_sym_eig;
+use nalgebra::DMatrix;
+
+const GAMMA_L: [f64; 5] = [
+    1.875104069,
+    4.694091133,
+    7.854757438,
+    10.995540735,
+    14.137168391,
+];
+
+#[test]
+fn clamped_free_roots_match_the_tabulated_gamma_l() {
+    let r = frequency_roots(5, 0.0, 0.0).unwrap();
+    for (got, want) in r.iter().zip(GAMMA_L) {
+        assert!((got - want).abs() < 1e-8, "γL = {got}, want {want}");
+        // and they are roots of cosh·cos = −1
+        assert!((got.cosh() * got.cos() + 1.0).abs() < 1e-7 * got.cosh());
+    }
+}
+
+/// Roots of the closed-form tip-mass equation, found independently (plain bisection on it).
+fn closed_form_roots(ratio: f64, n: usize) -> Vec<f64> {
+    let f = |b: f64| tip_mass_frequency_equation(b, ratio) / b.cosh();
+    let mut out = Vec::new();
+    let mut b = 0.01;
+    while out.len() < n {
+        let (lo, hi) = (b, b + 0.01);
+        if f(lo).signum() != f(hi).signum() {
+            let (mut a, mut c) = (lo, hi);
+            for _ in 0..100 {
+                let m = 0.5 * (a + c);
+                if f(m).signum() == f(a).signum() {
+                    a = m
+                } else {
+                    c = m
+                }
+            }
+            out.push(0.5 * (a + c));
+        }
+        b = hi;
+    }
+    out
+}
+
+/// Rayleigh–Ritz with the given shape functions: M = ∫ρaψψᵀ + m_t ψ(L)ψ(L)ᵀ, K = ∫EIψ''ψ''ᵀ by
+/// quadrature; returns ω in rad/s.
+fn ritz_omega(m: &ClampedFree, tip_mass: f64) -> Vec<f64> {
+    let n = m.n();
+    let pts = model::beam::quad::composite_gauss4(m.length, 40);
+    let mut mm = DMatrix::zeros(n, n);
+    let mut kk = DMatrix::zeros(n, n);
+    for (x, w) in pts {
+        for r in 0..n {
+            for c in 0..n {
+                mm[(r, c)] += m.rho_a * w * m.eval(r, x)[0] * m.eval(c, x)[0];
+                kk[(r, c)] += m.ei * w * m.eval(r, x)[2] * m.eval(c, x)[2];
+            }
+        }
+    }
+    for r in 0..n {
+        for c in 0..n {
+            mm[(r, c)] += tip_mass * m.eval(r, m.length)[0] * m.eval(c, m.length)[0];
+        }
+    }
+    gen_sym_eig(&mm, &kk)
+        .unwrap()
+        .0
+        .iter()
+        .map(|l| l.sqrt())
+        .collect()
+}
+
+#[test]
+fn tip_mass_modes_match_the_tip_mass_frequency_equation() {
+    let (l, ei, rho_a) = (0.6, 4.725, 0.243);
+    for ratio in [0.0, 0.1, 0.25, 0.5, 1.0, 1.5, 2.0] {
+        let tip = TipBody {
+            mass: ratio * rho_a * l,
+            inertia: 0.0,
+        };
+        let modes = ClampedFree::from_params(l, ei, rho_a, tip, 5).unwrap();
+        let want = closed_form_roots(ratio, 5);
+        let ritz = ritz_omega(&modes, tip.mass);
+        for i in 0..5 {
+            let beta = modes.gamma[i] * l;
+            assert!(
+                ((beta - want[i]) / want[i]).abs() < 1e-6,
+                "ratio {ratio} mode {i}: βL {beta} vs {}",
+                want[i]
+            );
+            let omega_eq = (ei / rho_a).sqrt() * (want[i] / l).powi(2);
+            assert!(((modes.omega[i] - omega_eq) / omega_eq).abs() < 1e-6);
+            // The shapes are right: Ritz over them reproduces the same frequencies.
+            assert!(
+                ((ritz[i] - omega_eq) / omega_eq).abs() < 1e-6,
+                "ratio {ratio} mode {i}: Ritz {} vs {omega_eq}",
+                ritz[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn bare_modes_are_normalised_to_unit_tip_and_satisfy_free_end_conditions() {
+    let m = ClampedFree::from_params(0.6, 4.725, 0.243, TipBody::default(), 5).unwrap();
+    for i in 0..5 {
+        let tip = m.eval(i, 0.6);
+        assert!((tip[0] - 1.0).abs() < 1e-9, "φ_{i}(L) = {}", tip[0]);
+        let g = m.gamma[i];
+        assert!(
+            tip[2].abs() < 1e-7 * g * g && tip[3].abs() < 1e-7 * g.powi(3),
+            "free end: {tip:?}"
+        );
+        let root = m.eval(i, 0.0);
+        assert!(root[0].abs() < 1e-12 && root[1].abs() < 1e-12);
+        // φ'''' = γ⁴ φ checked by central differences of φ''
+        let (x, h) = (0.37, 1e-4);
+        let d4 = (m.eval(i, x + h)[2] - 2.0 * m.eval(i, x)[2] + m.eval(i, x - h)[2]) / (h * h);
+        assert!(
+            ((d4 - g.powi(4) * m.eval(i, x)[0]) / (g.powi(4) * 1.0)).abs() < 1e-4,
+            "mode {i}"
+        );
+    }
+}
+
+#[test]
+fn payload_enters_the_fixed_basis_affinely_and_approximates_the_exact_modes() {
+    // Basis at payload 0, payload added as m_p ψ(L)ψ(L)ᵀ (eq. 19.6): frequencies approach the exact ones.
+    let (l, ei, rho_a) = (0.6, 4.725, 0.243);
+    let basis = ClampedFree::from_params(l, ei, rho_a, TipBody::default(), 5).unwrap();
+    for ratio in [0.5, 1.0, 2.0] {
+        let mp = ratio * rho_a * l;
+        let ritz = ritz_omega(&basis, mp);
+        let exact = ClampedFree::from_params(
+            l,
+            ei,
+            rho_a,
+            TipBody {
+                mass: mp,
+                inertia: 0.0,
+            },
+            1,
+        )
+        .unwrap()
+        .omega[0];
+        // Ritz is an upper bound and close for the first mode.
+        assert!(
+            ritz[0] >= exact * (1.0 - 1e-12) && ritz[0] < exact * 1.01,
+            "ratio {ratio}: {} vs {exact}",
+            ritz[0]
+        );
+    }
+}
+
+#[test]
+fn fem_frequencies_converge_monotonically_to_the_modal_ones() {
+    let (l, ei, rho_a) = (0.6, 4.725, 0.243);
+    let exact = ClampedFree::from_params(l, ei, rho_a, TipBody::default(), 3)
+        .unwrap()
+        .hz();
+    let mut last = [f64::INFINITY; 3];
+    for elements in 2..=20 {
+        let f = FemMesh::new(l, elements)
+            .frequencies(ei, rho_a, TipBody::default())
+            .unwrap();
+        for i in 0..3 {
+            if 2 * elements <= i + 1 {
+                continue;
+            }
+            let err = ((f[i] - exact[i]) / exact[i]).abs();
+            assert!(
+                err < last[i] || err < 1e-9,
+                "mode {i}: error {err} at {elements} elements did not fall below {}",
+                last[i]
+            );
+            last[i] = err;
+            if elements == 20 {
+                assert!(err < 0.005, "mode {i}: {err}");
+            }
+        }
+    }
+}
+
+#[test]
+fn fem_with_tip_mass_agrees_with_the_exact_tip_mass_modes() {
+    let (l, ei, rho_a) = (0.6, 4.725, 0.243);
+    let tip = TipBody {
+        mass: 0.1,
+        inertia: 2e-4,
+    };
+    let exact = ClampedFree::from_params(l, ei, rho_a, tip, 3).unwrap().hz();
+    let f = FemMesh::new(l, 20).frequencies(ei, rho_a, tip).unwrap();
+    for i in 0..3 {
+        assert!(
+            ((f[i] - exact[i]) / exact[i]).abs() < 1e-4,
+            "mode {i}: {} vs {}",
+            f[i],
+            exact[i]
+        );
+    }
+}

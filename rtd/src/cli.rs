@@ -1,0 +1,239 @@
+//! The command line of `rtd` (clap), and `run`, which the binary's `main` calls.
+
+use crate::daemon::{self, DaemonOptions, Plant, RtOptions};
+use crate::state::State;
+use clap::{ArgGroup, Parser, Subcommand};
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  # 10 s real-time dry run against the simulated rig, statistics to a file:
+  rtd --controller ctl.bin --sim configs/rig1.toml --duration 10 --stats-json stats.json
+  # CI: as fast as possible, normal priority, no privileges needed:
+  rtd --controller ctl.bin --sim configs/rig1.toml --duration 5 --fast --seed 7 --allow-non-rt
+  # On the lab PC, loop on isolated CPU 3 at priority 85:
+  rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --cpu 3 --priority 85
+  # How ready is this machine?
+  rtd check
+  # What does this Comedi card offer? (prints a starting [io] section for the rig file)
+  rtd probe /dev/comedi0";
+
+/// The flexarm real-time daemon: runs a controller (ctl.bin) at its sampling period against
+/// the simulated rig or a Comedi card, publishing telemetry over iceoryx2.
+#[derive(Debug, Parser)]
+#[command(name = "rtd", version, after_help = EXAMPLES, subcommand_negates_reqs = true, args_conflicts_with_subcommands = true)]
+#[command(group(ArgGroup::new("plant").required(true).args(["sim", "comedi"])))]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    /// The controller artifact (refused on any defect before the backend is opened).
+    #[arg(long, value_name = "ctl.bin", required = true)]
+    pub controller: Option<PathBuf>,
+
+    /// Run against the simulated rig described by this file.
+    #[arg(long, value_name = "RIG.toml")]
+    pub sim: Option<PathBuf>,
+
+    /// Run against the Comedi device (its signal map comes from --rig).
+    #[arg(long, value_name = "DEV", requires = "rig")]
+    pub comedi: Option<PathBuf>,
+
+    /// The rig file holding the `[io]` map for --comedi.
+    #[arg(long, value_name = "RIG.toml")]
+    pub rig: Option<PathBuf>,
+
+    /// Stop after this many seconds (default: until SIGINT/SIGTERM or a stop command).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+
+    /// Run cycles back to back without waiting, at normal priority (never SCHED_FIFO).
+    #[arg(long)]
+    pub fast: bool,
+
+    /// Seed of the simulated sensor noise.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+
+    /// CPU for the loop thread (default: the first isolated CPU, if any).
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+
+    /// SCHED_FIFO priority of the loop thread.
+    #[arg(long, value_name = "P", default_value_t = 80, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub priority: i32,
+
+    /// Warn and continue where a real-time privilege is missing (tests, CI).
+    #[arg(long)]
+    pub allow_non_rt: bool,
+
+    /// At exit, write {cycles, overruns, final_state, latency_ns, compute_ns} here.
+    #[arg(long, value_name = "FILE")]
+    pub stats_json: Option<PathBuf>,
+
+    /// Reference spec (ctl grammar: step:0.5@1, move:0.5, seq:…, table:ref.csv).
+    #[arg(long, value_name = "SPEC", default_value = "hold")]
+    pub reference: String,
+
+    /// Do not create the iceoryx2 services.
+    #[arg(long)]
+    pub no_telemetry: bool,
+
+    /// Stay armed (safe output) until a start command arrives.
+    #[arg(long)]
+    pub wait_for_start: bool,
+
+    /// Fault after this many overruns in a row (0: never).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub overrun_consecutive: u32,
+
+    /// Fault after this many overruns within one second (0: never).
+    #[arg(long, value_name = "M", default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub overrun_per_second: u32,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Report the machine's real-time readiness and what to change.
+    Check {
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List a Comedi card's subdevices, channels, ranges and calibration, and print a starting
+    /// [io] section for a rig file (needs the `comedi` feature; see docs/comedi.md).
+    Probe {
+        /// The Comedi device.
+        #[arg(value_name = "DEV", default_value = "/dev/comedi0")]
+        device: PathBuf,
+        /// Print the board description as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Errors of the command line as a whole.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Daemon(#[from] daemon::DaemonError),
+    #[error("--duration {0}: expected a positive finite number of seconds")]
+    Duration(f64),
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl Cli {
+    /// The daemon options these arguments describe.
+    pub fn options(&self) -> Result<DaemonOptions, CliError> {
+        let controller = self
+            .controller
+            .clone()
+            .ok_or_else(|| CliError::Usage("--controller is required".into()))?;
+        let plant = match (&self.sim, &self.comedi, &self.rig) {
+            (Some(s), None, _) => Plant::Sim(s.clone()),
+            (None, Some(d), Some(r)) => Plant::Comedi {
+                dev: d.clone(),
+                rig: r.clone(),
+            },
+            (None, Some(_), None) => {
+                return Err(CliError::Usage("--comedi needs --rig RIG.toml".into()));
+            }
+            _ => {
+                return Err(CliError::Usage(
+                    "exactly one of --sim and --comedi is required".into(),
+                ));
+            }
+        };
+        if let Some(d) = self.duration
+            && !(d.is_finite() && d > 0.0)
+        {
+            return Err(CliError::Duration(d));
+        }
+        Ok(DaemonOptions {
+            controller,
+            plant,
+            reference: self.reference.clone(),
+            seed: self.seed,
+            rt: RtOptions {
+                duration: self.duration,
+                fast: self.fast,
+                cpu: self.cpu,
+                priority: self.priority,
+                allow_non_rt: self.allow_non_rt,
+                stats_json: self.stats_json.clone(),
+                telemetry_rig: None,
+                wait_for_start: self.wait_for_start,
+                overrun: crate::looping::OverrunPolicy {
+                    max_consecutive: self.overrun_consecutive,
+                    max_per_second: self.overrun_per_second,
+                },
+            },
+        })
+    }
+}
+
+/// Runs the parsed command line; returns the process exit code (0: ended safe; 2: ended in
+/// fault; 3: `rtd check` found something to change).
+pub fn run(cli: &Cli) -> Result<i32, CliError> {
+    if let Some(Command::Check { json }) = &cli.command {
+        let r = crate::rt::check::check();
+        if *json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&r).map_err(|e| CliError::Usage(e.to_string()))?
+            );
+        } else {
+            print!("{}", r.render());
+        }
+        return Ok(if r.ready() { 0 } else { 3 });
+    }
+    if let Some(Command::Probe { device, json }) = &cli.command {
+        return probe(device, *json);
+    }
+    let mut opts = cli.options()?;
+    if !cli.no_telemetry {
+        // Services live under flexarm/<rig>/, the rig the artifact names (resolved in run()).
+        opts.rt.telemetry_rig = Some(String::new());
+    }
+    let summary = daemon::run(&opts)?;
+    let o = &summary.outcome;
+    eprintln!(
+        "rtd: {} after {} cycles ({}), {} overruns; latency p99 {} ns, compute p99 {} ns{}",
+        o.final_state.name(),
+        o.cycles,
+        if o.fault != 0 { "fault" } else { o.stop.name() },
+        summary.stats.overruns,
+        summary.stats.latency_ns.p99,
+        summary.stats.compute_ns.p99,
+        if o.fault != 0 {
+            format!("; fault: {}", crate::state::fault::describe(o.fault))
+        } else {
+            String::new()
+        }
+    );
+    Ok(if o.final_state == State::Safe { 0 } else { 2 })
+}
+
+/// `rtd probe DEV`: the board listing and a starting `[io]` section (or the board as JSON).
+#[cfg(feature = "comedi")]
+fn probe(device: &std::path::Path, json: bool) -> Result<i32, CliError> {
+    use crate::io::comedi;
+    let board = comedi::probe_board(device).map_err(|e| CliError::Usage(e.to_string()))?;
+    if json {
+        let text =
+            serde_json::to_string_pretty(&board).map_err(|e| CliError::Usage(e.to_string()))?;
+        println!("{text}");
+    } else {
+        print!("{}", comedi::render(&board));
+    }
+    Ok(0)
+}
+
+#[cfg(not(feature = "comedi"))]
+fn probe(device: &std::path::Path, _json: bool) -> Result<i32, CliError> {
+    Err(CliError::Usage(format!(
+        "cannot probe {}: rtd was built without the `comedi` feature (cargo build -p rtd --features comedi)",
+        device.display()
+    )))
+}

@@ -1,0 +1,327 @@
+//! The non-RT publisher thread: drains the rings the loop fills, publishes on iceoryx2, and
+//! validates incoming commands before forwarding them to the loop.
+//!
+//! Every `poll_period` it: publishes every queued sample (`telemetry`) and event (`events`,
+//! also logged with `tracing`), receives every command, validates it
+//! ([`super::validate`]) and either pushes it into the loop's command ring (answering
+//! `CommandAccepted`) or answers `CommandRejected` with the reason, and lets the `schema`
+//! publisher deliver its history to new subscribers. On shutdown it drains once more, then
+//! drops its ports, which removes the services when no other node holds them.
+
+use super::ring::{Consumer, Producer};
+use super::sample::{Command, Event, EventKind, LoopState, Sample};
+use super::services::{self, SchemaText};
+use super::validate::validate;
+use super::{TelemetryConfig, TelemetryError};
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+
+/// Counts of one publisher thread's life, returned by [`TelemetryThread::shutdown`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PublisherStats {
+    /// Samples sent on `telemetry`.
+    pub samples_published: u64,
+    /// Samples the loop could not queue (ring full).
+    pub samples_dropped_in_ring: u64,
+    /// Loans or sends iceoryx2 refused (the sample is lost; its seq leaves a gap).
+    pub send_failures: u64,
+    pub events_published: u64,
+    pub events_dropped_in_ring: u64,
+    pub commands_accepted: u64,
+    pub commands_rejected: u64,
+    /// Valid commands dropped because the loop's command ring was full.
+    pub commands_dropped: u64,
+    /// What the dead-node clean-up at start found.
+    pub cleanup: services::CleanupReport,
+}
+
+/// A handle for non-RT threads (statistics, supervisor) to publish events through the
+/// publisher thread. Cloneable; sending never blocks.
+#[derive(Clone)]
+pub struct EventSender(mpsc::Sender<Event>);
+
+impl EventSender {
+    /// Queues `e`; `false` once the publisher thread has ended.
+    pub fn send(&self, e: Event) -> bool {
+        self.0.send(e).is_ok()
+    }
+}
+
+/// The running publisher thread.
+pub struct TelemetryThread {
+    stop: Arc<AtomicBool>,
+    handle: JoinHandle<Result<PublisherStats, TelemetryError>>,
+    side: mpsc::Sender<Event>,
+    cleanup: services::CleanupReport,
+}
+
+impl TelemetryThread {
+    /// Publishes what is still queued, stops the thread and returns its counts.
+    pub fn shutdown(self) -> Result<PublisherStats, TelemetryError> {
+        self.stop.store(true, Ordering::Release);
+        self.handle.thread().unpark();
+        self.handle.join().map_err(|_| TelemetryError::Panicked)?
+    }
+
+    /// A sender for events from non-RT threads.
+    pub fn event_sender(&self) -> EventSender {
+        EventSender(self.side.clone())
+    }
+
+    /// What the dead-node clean-up at start found.
+    pub fn cleanup_report(&self) -> services::CleanupReport {
+        self.cleanup
+    }
+}
+
+pub(super) fn spawn(
+    cfg: TelemetryConfig,
+    sample_rx: Consumer<Sample>,
+    event_rx: Consumer<Event>,
+    command_tx: Producer<Command>,
+) -> Result<TelemetryThread, TelemetryError> {
+    let cleanup = if cfg.cleanup_dead_nodes {
+        services::cleanup_dead_nodes()?
+    } else {
+        services::CleanupReport::default()
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let (side_tx, side_rx) = mpsc::channel();
+    let thread_stop = stop.clone();
+    let handle = std::thread::Builder::new()
+        .name(format!("telemetry-{}", cfg.rig))
+        .spawn(move || {
+            let mut ports = match Ports::create(&cfg) {
+                Ok(p) => {
+                    let _ = ready_tx.send(Ok(()));
+                    p
+                }
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e.clone()));
+                    return Err(e);
+                }
+            };
+            let mut w = Worker {
+                cfg,
+                sample_rx,
+                event_rx,
+                command_tx,
+                side_rx,
+                stats: PublisherStats {
+                    cleanup,
+                    ..Default::default()
+                },
+                last_seq: 0,
+                last_state: LoopState::Idle,
+                last_fault: 0,
+            };
+            w.run(&mut ports, &thread_stop);
+            Ok(w.stats)
+        })
+        .map_err(|e| TelemetryError::Spawn(e.to_string()))?;
+    match ready_rx.recv() {
+        Ok(Ok(())) => Ok(TelemetryThread {
+            stop,
+            handle,
+            side: side_tx,
+            cleanup,
+        }),
+        Ok(Err(e)) => {
+            let _ = handle.join();
+            Err(e)
+        }
+        Err(_) => Err(TelemetryError::Panicked),
+    }
+}
+
+struct Ports {
+    _node: Node<ipc::Service>,
+    _services: services::RigServices,
+    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, Sample, ()>,
+    events: iceoryx2::port::publisher::Publisher<ipc::Service, Event, ()>,
+    commands: iceoryx2::port::subscriber::Subscriber<ipc::Service, Command, ()>,
+    schema: Option<iceoryx2::port::publisher::Publisher<ipc::Service, SchemaText, ()>>,
+}
+
+impl Ports {
+    fn create(cfg: &TelemetryConfig) -> Result<Ports, TelemetryError> {
+        let name = format!("rtd-{}", cfg.rig);
+        let node_err = |e: &dyn std::fmt::Debug| TelemetryError::NodeCreate {
+            name: name.clone(),
+            what: format!("{e:?}"),
+        };
+        let node_name = NodeName::new(&name).map_err(|e| node_err(&e))?;
+        // The daemon handles SIGINT/SIGTERM itself; iceoryx2 must not install handlers.
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| node_err(&e))?;
+        let svc = services::create(&node, &cfg.rig, &cfg.qos)?;
+        let port_err = |leaf: &str, e: &dyn std::fmt::Debug| TelemetryError::Service {
+            service: format!("flexarm/{}/{leaf}", cfg.rig),
+            what: format!("{e:?}"),
+        };
+        let telemetry = svc
+            .telemetry
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(|e| port_err("telemetry", &e))?;
+        let events = svc
+            .events
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(|e| port_err("events", &e))?;
+        let commands = svc
+            .command
+            .subscriber_builder()
+            .buffer_size(cfg.qos.command_buffer)
+            .create()
+            .map_err(|e| port_err("command", &e))?;
+        let schema = match &cfg.csv_header {
+            None => None,
+            Some(h) => {
+                let p = svc
+                    .schema
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| port_err("schema", &e))?;
+                // Checked in TelemetryConfig::check.
+                let text =
+                    SchemaText::new(h).ok_or_else(|| port_err("schema", &"header too long"))?;
+                p.send_copy(text).map_err(|e| port_err("schema", &e))?;
+                Some(p)
+            }
+        };
+        Ok(Ports {
+            _node: node,
+            _services: svc,
+            telemetry,
+            events,
+            commands,
+            schema,
+        })
+    }
+}
+
+struct Worker {
+    cfg: TelemetryConfig,
+    sample_rx: Consumer<Sample>,
+    event_rx: Consumer<Event>,
+    command_tx: Producer<Command>,
+    side_rx: mpsc::Receiver<Event>,
+    stats: PublisherStats,
+    last_seq: u64,
+    last_state: LoopState,
+    last_fault: u32,
+}
+
+impl Worker {
+    fn run(&mut self, p: &mut Ports, stop: &AtomicBool) {
+        loop {
+            let stopping = stop.load(Ordering::Acquire);
+            self.drain(p);
+            if stopping {
+                break;
+            }
+            std::thread::park_timeout(self.cfg.poll_period);
+        }
+        self.stats.samples_dropped_in_ring = self.sample_rx.dropped();
+        self.stats.events_dropped_in_ring = self.event_rx.dropped();
+    }
+
+    fn drain(&mut self, p: &mut Ports) {
+        while let Some(s) = self.sample_rx.pop() {
+            self.last_seq = s.seq;
+            self.last_state = LoopState::from_code(s.state).unwrap_or(LoopState::Fault);
+            self.last_fault = s.fault;
+            match p.telemetry.send_copy(s) {
+                Ok(_) => self.stats.samples_published += 1,
+                Err(_) => self.stats.send_failures += 1,
+            }
+        }
+        while let Some(e) = self.event_rx.pop() {
+            self.publish_event(p, e);
+        }
+        while let Ok(e) = self.side_rx.try_recv() {
+            self.publish_event(p, e);
+        }
+        loop {
+            let c = match p.commands.receive() {
+                Ok(Some(sample)) => *sample.payload(),
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(rig = %self.cfg.rig, "receiving commands failed: {e:?}");
+                    break;
+                }
+            };
+            self.handle_command(p, c);
+        }
+        if let Some(schema) = &p.schema {
+            // Delivers the history (the header) to subscribers that connected since.
+            let _ = schema.update_connections();
+        }
+    }
+
+    fn handle_command(&mut self, p: &Ports, c: Command) {
+        let mut answer = Event::new(
+            EventKind::CommandAccepted,
+            self.last_state,
+            self.last_fault,
+            self.last_seq,
+            "",
+        );
+        answer.command_id = c.id;
+        match validate(&c, &self.cfg.limits) {
+            Ok(kind) => {
+                if self.command_tx.push(&c) {
+                    self.stats.commands_accepted += 1;
+                    answer.set_reason_fmt(format_args!("{} accepted", kind.name()));
+                } else {
+                    self.stats.commands_dropped += 1;
+                    answer.kind = EventKind::CommandDropped as u32;
+                    answer.set_reason_fmt(format_args!(
+                        "{} dropped: loop's command queue full",
+                        kind.name()
+                    ));
+                }
+            }
+            Err(r) => {
+                self.stats.commands_rejected += 1;
+                answer.kind = EventKind::CommandRejected as u32;
+                answer.set_reason_fmt(format_args!("{r}"));
+            }
+        }
+        self.publish_event(p, answer);
+    }
+
+    fn publish_event(&mut self, p: &Ports, e: Event) {
+        let kind = EventKind::from_code(e.kind);
+        let reason = e.reason_str();
+        match kind {
+            Some(
+                EventKind::Fault
+                | EventKind::CommandRejected
+                | EventKind::CommandDropped
+                | EventKind::Overrun,
+            ) => {
+                tracing::warn!(rig = %self.cfg.rig, kind = ?kind, seq = e.seq, fault = e.fault, command = e.command_id, "{reason}")
+            }
+            _ => {
+                tracing::info!(rig = %self.cfg.rig, kind = ?kind, seq = e.seq, state = e.state, "{reason}")
+            }
+        }
+        if p.events.send_copy(e).is_ok() {
+            self.stats.events_published += 1;
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! The Comedi backend's read, write and write_safe allocate nothing: a counting global allocator
+//! of this test binary counts every allocation made while the flag is set, around 200 cycles
+//! against the C-ABI test double (whose own allocations, e.g. its record, are made by the
+//! double's allocator, not counted here).
+#![cfg(feature = "comedi")]
+
+mod comedi_common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use comedi_common::*;
+use rtd::io::Backend;
+use rtd::io::comedi::{IoConfig, open};
+
+struct Counting;
+
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::SeqCst) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        // SAFETY: the caller's layout, forwarded.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.load(Ordering::SeqCst) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        // SAFETY: forwarded.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn read_write_and_write_safe_allocate_nothing() {
+    let extra =
+        "[[inputs]]\nsubdevice = 0\nchannel = 7\nvolts = [1.0]\n[faults]\nsaturate_at = 150\n";
+    let Some(_) = under_double("read_write_and_write_safe_allocate_nothing", &board(extra)) else {
+        return;
+    };
+    let io = IoConfig::from_rig_toml(RIG_IO, Path::new("rig.toml")).expect("parses");
+    let mut b = open(Path::new("/dev/comedi0"), &io).expect("open");
+    let (mut y, mut faults) = ([0.0; 4], 0);
+    ARMED.store(true, Ordering::SeqCst);
+    for k in 0..200 {
+        // Cycle 150 saturates: the fault path is allocation-free too.
+        if b.read(&mut y).is_err() {
+            faults += 1;
+            let _ = b.write_safe();
+            continue;
+        }
+        let _ = b.write(&[0.01 * f64::from(k), 1.0]);
+    }
+    let _ = b.write_safe();
+    ARMED.store(false, Ordering::SeqCst);
+    assert_eq!(faults, 1);
+    assert_eq!(
+        ALLOCS.load(Ordering::SeqCst),
+        0,
+        "allocations in the real-time path"
+    );
+}

@@ -1,0 +1,166 @@
+//! `rtd` end to end against the C-ABI test double, loaded in place of libcomedi.so.0 through
+//! LD_LIBRARY_PATH: `rtd probe`, a run with `--comedi` (one input list per cycle, heartbeat,
+//! safe output at the end), and an injected fault that ends the run safe with the cause named.
+#![cfg(feature = "comedi")]
+
+mod comedi_common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use comedi_common::*;
+
+/// strain_1 reads AI 7 on 0..10 V; 0 V there is code 0, a range limit: give it 1 V.
+const STRAIN_1: &str = "[[inputs]]\nsubdevice = 0\nchannel = 7\nvolts = [1.0]\n";
+
+fn rtd(dir: &Path, board: &str, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args(args)
+        .envs(double_env(dir, board))
+        .env("RUST_LOG", "warn")
+        .current_dir(dir)
+        .output()
+        .expect("run rtd")
+}
+
+/// A constant-output controller for RIG_IO's 4 measurements and 2 outputs: u = u0 = (2, 3).
+fn write_controller(dir: &Path) {
+    let b = ctl::testing::ArtifactBuilder::new(4, 2, 4, 1)
+        .ts(1e-3)
+        .point(|_, p| p.u0 = vec![2.0, 3.0]);
+    let mut l = b.default_limits();
+    l.y_min = vec![-1e6; 4];
+    l.y_max = vec![1e6; 4];
+    let a = b.limits(l).build();
+    std::fs::write(dir.join("ctl.bin"), ctl::to_bytes(&a).expect("serialise"))
+        .expect("write ctl.bin");
+    std::fs::write(dir.join("rig.toml"), RIG_IO).expect("write rig");
+}
+
+const RUN: [&str; 13] = [
+    "--controller",
+    "ctl.bin",
+    "--comedi",
+    "/dev/comedi0",
+    "--rig",
+    "rig.toml",
+    "--fast",
+    "--duration",
+    "0.2",
+    "--no-telemetry",
+    "--allow-non-rt",
+    "--stats-json",
+    "stats.json",
+];
+
+fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+#[test]
+fn rtd_probe_lists_the_double_board() {
+    let dir = scratch("rtd-probe");
+    let out = rtd(&dir, &board(""), &["probe", "/dev/comedi0"]);
+    let s = text(&out);
+    assert!(out.status.success(), "{s}");
+    assert!(
+        s.contains("board: test-card") && s.contains("subdevice 1: analog output, 2 channels"),
+        "{s}"
+    );
+    assert!(s.contains("[io]") && s.contains("[io.heartbeat]"), "{s}");
+    let out = rtd(&dir, &board(""), &["probe", "--json"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["board"], "test-card");
+    assert_eq!(v["subdevices"].as_array().map(Vec::len), Some(4));
+    assert_eq!(v["subdevices"][0]["ranges"][2]["max"], 10.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rtd_runs_against_the_double_one_input_list_per_cycle_and_ends_safe() {
+    let dir = scratch("rtd-run");
+    write_controller(&dir);
+    let out = rtd(&dir, &board(STRAIN_1), &RUN);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("stats.json")).expect("stats"))
+            .expect("JSON");
+    let cycles = stats["cycles"].as_u64().expect("cycles");
+    assert_eq!(cycles, 200, "0.2 s at 1 ms");
+    let r = record(&dir.join("record.json"));
+    let reads = lists(&r)
+        .iter()
+        .filter(|l| insns(l).iter().any(|i| kind(i) == "read"))
+        .count() as u64;
+    assert_eq!(
+        reads, cycles,
+        "one instruction list with the inputs per cycle"
+    );
+    let beats = lists(&r)
+        .iter()
+        .filter(|l| insns(l).iter().any(|i| kind(i) == "bits"))
+        .count() as u64;
+    assert_eq!(beats, cycles, "the heartbeat once per cycle");
+    // The controller drove u = (2, 3): u1 ±10 V → code 39321; u2 = 3 → (3 − 1)/2 = 1 V of 0..5 V →
+    // 13107. The last writes are the safe output.
+    let writes = dac_writes(&r);
+    assert!(
+        writes.iter().any(|w| (w.0, w.1, w.2) == (1, 1, 39321)),
+        "{:?}",
+        &writes[..4]
+    );
+    assert!(writes.iter().any(|w| (w.0, w.1, w.2) == (1, 0, 13107)));
+    let tail: Vec<_> = writes[writes.len() - 2..]
+        .iter()
+        .map(|w| (w.0, w.1, w.2))
+        .collect();
+    assert_eq!(tail, [(1, 1, 32768), (1, 0, 0)]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rtd_faults_on_an_injected_read_error_and_ends_safe_naming_it() {
+    let dir = scratch("rtd-fault");
+    write_controller(&dir);
+    let out = rtd(
+        &dir,
+        &board(&format!("{STRAIN_1}[faults]\nread_error_at = 50\n")),
+        &RUN,
+    );
+    let s = text(&out);
+    assert_eq!(out.status.code(), Some(2), "ends in fault: {s}");
+    assert!(s.contains("fault: I/O read"), "the cause is named: {s}");
+    let r = record(&dir.join("record.json"));
+    let all = lists(&r);
+    let failed = all
+        .iter()
+        .position(|l| l["returned"] == -1)
+        .expect("the failed read");
+    let after = &all[failed + 1..];
+    assert!(
+        after
+            .iter()
+            .all(|l| insns(l).iter().all(|i| kind(i) == "write")),
+        "only safe writes after the fault"
+    );
+    let safe: Vec<_> = after
+        .iter()
+        .flat_map(insns)
+        .map(|i| (spec(&i).0, spec(&i).1, word(&i, 0)))
+        .collect();
+    assert!(
+        safe.contains(&(1, 1, 32768)) && safe.contains(&(1, 0, 0)),
+        "{safe:?}"
+    );
+    let beats = all[..failed]
+        .iter()
+        .filter(|l| insns(l).iter().any(|i| kind(i) == "bits"))
+        .count();
+    assert_eq!(beats, 49, "49 good cycles, then the heartbeat stops");
+    let _ = std::fs::remove_dir_all(&dir);
+}

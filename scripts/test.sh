@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# All of flexarm's checks, as CI runs them: formatting, lints, every test (the Comedi feature
+# against the libcomedi test double included), and the systemd units.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo clippy (default, pure-Rust build)"
+cargo clippy --all-targets -- -D warnings
+echo "== cargo clippy (feature comedi)"
+cargo clippy -p comedi-sys -p rtd --features rtd/comedi --all-targets -- -D warnings
+
+echo "== tests"
+if cargo nextest --version >/dev/null 2>&1; then
+  cargo nextest run --workspace --features rtd/comedi --no-fail-fast
+else
+  cargo test --workspace --features rtd/comedi --no-fail-fast
+fi
+
+echo "== systemd units"
+if command -v systemd-analyze >/dev/null 2>&1; then
+  # verify needs the units' /usr/local/bin/rtd{,-log}: systemd/verify.sh checks them in a
+  # staging root holding the binaries just built, and prints the security exposure.
+  bash systemd/verify.sh target/debug
+else
+  echo "systemd-analyze not found: units not verified" >&2
+  exit 1
+fi

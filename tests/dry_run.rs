@@ -1,0 +1,132 @@
+//! The real-time dry run, as the README's main command does it: a designed controller, `rtd-log`
+//! attached, `rtd --sim` in real time (not `--fast`) at 1 kHz, for the 1DOF and 2DOF rigs,
+//! horizontal and vertical. Each must track within its design goals, lose no sample, and end safe.
+
+use flexarm_tests::{config, synthesise_coarse, unique_name, workspace_bin};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Removes the run's iceoryx2 services even when the test fails.
+struct Services(String);
+
+impl Drop for Services {
+    fn drop(&mut self) {
+        // SAFETY: the daemon and the logger of this run have exited; nobody else uses its name.
+        let _ = unsafe { rtd::telemetry::services::force_remove_rig(&self.0) };
+    }
+}
+
+fn dry_run(rig: &str, design_file: &str, seconds: f64) {
+    let dir = std::env::temp_dir().join(unique_name("flexarm-dry-run"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut art = synthesise_coarse(&format!("{rig}.toml"), design_file, 5);
+    // A rig name of its own: services of parallel tests must not meet.
+    let name = unique_name(rig);
+    art.provenance.rig = name.clone();
+    let _guard = Services(name.clone());
+    let ctl_bin = dir.join("ctl.bin");
+    ctl::save(&ctl_bin, &art).unwrap();
+    let (csv, summary, stats) = (
+        dir.join("run.csv"),
+        dir.join("log.json"),
+        dir.join("stats.json"),
+    );
+
+    let mut logger = Command::new(workspace_bin("rtd-log"))
+        .args([
+            "--rig",
+            &name,
+            "--until-daemon-exits",
+            "--duration",
+            &format!("{}", seconds + 30.0),
+        ])
+        .arg("-o")
+        .arg(&csv)
+        .arg("--summary-json")
+        .arg(&summary)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let out = Command::new(workspace_bin("rtd"))
+        .arg("--controller")
+        .arg(&ctl_bin)
+        .arg("--sim")
+        .arg(config(&format!("{rig}.toml")))
+        .args([
+            "--duration",
+            &seconds.to_string(),
+            "--allow-non-rt",
+            "--reference",
+        ])
+        .arg(if art.joint_angle_measurement.len() == 2 {
+            "seq:hold;move:0.5@0.5|seq:hold;move:0.3@0.5"
+        } else {
+            "seq:hold;move:0.5@0.5"
+        })
+        // A shared CI machine is not a PREEMPT_RT lab PC: judge tracking, not the kernel.
+        .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"])
+        .arg("--stats-json")
+        .arg(&stats)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rtd failed on {rig}: {stderr}");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while logger.try_wait().unwrap().is_none() {
+        assert!(
+            Instant::now() < deadline,
+            "rtd-log did not end after rtd exited"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(stats["final_state"], "safe", "{rig}: {stats}");
+    let cycles = stats["cycles"].as_u64().unwrap();
+    assert!(
+        cycles as f64 >= 0.99 * seconds * 1000.0,
+        "{rig}: {cycles} cycles"
+    );
+    let log: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(log["lost"], 0, "{rig}: rtd-log lost samples: {log}");
+    assert!(
+        log["samples"].as_u64().unwrap() >= cycles,
+        "{rig}: {log} vs {cycles} cycles"
+    );
+
+    let run = design::run::Run::read(&csv).unwrap();
+    let metrics = design::eval::evaluate(&run).unwrap();
+    let goals = design::eval::Goals::read(&config(design_file)).unwrap();
+    let failed: Vec<_> = design::eval::check(&metrics, &goals)
+        .into_iter()
+        .filter(|r| !r.pass)
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "{rig}: goals failed in the dry run: {failed:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dry_run_1dof_horizontal() {
+    dry_run("rig1dof-horizontal", "design-1dof.toml", 10.0);
+}
+
+#[test]
+fn dry_run_1dof_vertical() {
+    dry_run("rig1dof-vertical", "design-1dof-vertical.toml", 10.0);
+}
+
+#[test]
+fn dry_run_2dof_horizontal() {
+    dry_run("rig2dof-horizontal", "design-2dof.toml", 10.0);
+}
+
+#[test]
+fn dry_run_2dof_vertical() {
+    dry_run("rig2dof-vertical", "design-2dof-vertical.toml", 10.0);
+}
