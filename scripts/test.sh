@@ -24,7 +24,7 @@ echo "== systemd units"
 if command -v systemd-analyze >/dev/null 2>&1; then
   # verify needs the units' /usr/local/bin/rtd{,-log}: systemd/verify.sh checks them in a
   # staging root holding the binaries just built, and prints the security exposure.
-  bash systemd/verify.sh target/debug
+  bash systemd/verify.sh "${CARGO_TARGET_DIR:-target}/debug"
 else
   echo "systemd-analyze not found: units not verified" >&2
   exit 1

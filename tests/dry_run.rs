@@ -1,6 +1,8 @@
 //! The real-time dry run, as the README's main command does it: a designed controller, `rtd-log`
 //! attached, `rtd --sim` in real time (not `--fast`) at 1 kHz, for the 1DOF and 2DOF rigs,
 //! horizontal and vertical. Each must track within its design goals, lose no sample, and end safe.
+//! The same run through `--comedi` against the C-ABI test double of libcomedi, whose analog
+//! inputs are driven by the simulated plant, must track the same way.
 
 use flexarm_tests::{config, synthesise_coarse, unique_name, workspace_bin};
 use std::process::{Command, Stdio};
@@ -16,7 +18,18 @@ impl Drop for Services {
     }
 }
 
+/// Where the daemon's I/O goes.
+enum Io {
+    Sim,
+    /// `--comedi /dev/comedi0` with this environment (the test double and its board).
+    Comedi(Vec<(String, String)>),
+}
+
 fn dry_run(rig: &str, design_file: &str, seconds: f64) {
+    dry_run_with(rig, design_file, seconds, Io::Sim);
+}
+
+fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
     let dir = std::env::temp_dir().join(unique_name("flexarm-dry-run"));
     std::fs::create_dir_all(&dir).unwrap();
     let mut art = synthesise_coarse(&format!("{rig}.toml"), design_file, 5);
@@ -48,11 +61,16 @@ fn dry_run(rig: &str, design_file: &str, seconds: f64) {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    let out = Command::new(workspace_bin("rtd"))
-        .arg("--controller")
-        .arg(&ctl_bin)
-        .arg("--sim")
-        .arg(config(&format!("{rig}.toml")))
+    let mut rtd = Command::new(workspace_bin("rtd"));
+    rtd.arg("--controller").arg(&ctl_bin);
+    match &io {
+        Io::Sim => rtd.arg("--sim").arg(config(&format!("{rig}.toml"))),
+        Io::Comedi(env) => rtd
+            .args(["--comedi", "/dev/comedi0", "--rig"])
+            .arg(config(&format!("{rig}.toml")))
+            .envs(env.iter().cloned()),
+    };
+    let out = rtd
         .args([
             "--duration",
             &seconds.to_string(),
@@ -129,4 +147,43 @@ fn dry_run_2dof_horizontal() {
 #[test]
 fn dry_run_2dof_vertical() {
     dry_run("rig2dof-vertical", "design-2dof-vertical.toml", 10.0);
+}
+
+/// `rtd --comedi` through the libcomedi double hosting the simulated 1DOF rig: the same loop and
+/// controller as `--sim`, only the I/O differs, and it tracks within the same goals.
+#[test]
+fn dry_run_1dof_horizontal_through_the_comedi_double() {
+    // The README's test command builds rtd with `--features rtd/comedi`; a plain
+    // `cargo test -p flexarm-tests` does not, and then there is no Comedi path to test.
+    let probe = Command::new(workspace_bin("rtd"))
+        .args(["probe", "/nonexistent"])
+        .output()
+        .unwrap();
+    if String::from_utf8_lossy(&probe.stderr).contains("without the `comedi` feature") {
+        eprintln!("rtd was built without the comedi feature: the Comedi dry run does not apply");
+        return;
+    }
+    let dir = std::env::temp_dir().join(unique_name("flexarm-comedi-double"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lib = workspace_bin("libcomedi_double.so");
+    std::os::unix::fs::symlink(&lib, dir.join("libcomedi.so.0")).unwrap();
+    let board = format!(
+        include_str!("comedi_board.toml"),
+        rig = config("rig1dof-horizontal.toml").display()
+    );
+    std::fs::write(dir.join("board.toml"), board).unwrap();
+    let env = vec![
+        ("LD_LIBRARY_PATH".to_string(), dir.display().to_string()),
+        (
+            "COMEDI_DOUBLE_BOARD".to_string(),
+            dir.join("board.toml").display().to_string(),
+        ),
+    ];
+    dry_run_with(
+        "rig1dof-horizontal",
+        "design-1dof.toml",
+        6.0,
+        Io::Comedi(env),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
