@@ -100,12 +100,17 @@ def main() -> int:
     ap.add_argument("--count", type=int, default=0, help="stop after N samples (0: run until Ctrl-C)")
     ap.add_argument("--timeout", type=float, default=10.0, help="give up after S seconds without the count")
     ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
+    ap.add_argument("--stall", type=float, default=0.0,
+                    help="connect, then never read for S seconds (a stalled subscriber, for load tests)")
     args = ap.parse_args()
 
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
     service = open_service(node, args.rig, args.timeout)
     subscriber = service.subscriber_builder().create()
+    if args.stall > 0:
+        time.sleep(args.stall)
+        return 0
 
     received, lost, first, last, kept = 0, 0, None, None, []
     deadline = time.monotonic() + args.timeout

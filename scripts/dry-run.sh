@@ -18,11 +18,16 @@ case "$rig" in
   rig2dof-vertical) design_file=configs/design-2dof-vertical.toml ;;
   *) echo "unknown rig $rig" >&2; exit 2 ;;
 esac
+# A smooth 0.5 rad move of the shoulder after 0.5 s (and of the elbow by 0.3 rad on 2DOF rigs).
+case "$rig" in
+  rig2dof-*) reference="seq:hold;move:0.5@0.5|seq:hold;move:0.3@0.5" ;;
+  *) reference="seq:hold;move:0.5@0.5" ;;
+esac
 out=out/dry-run
 mkdir -p "$out"
 
 cargo build --release -q -p design -p rtd
-bin=target/release
+bin=${CARGO_TARGET_DIR:-target}/release
 
 echo "== design synth ($rig)"
 "$bin/design" synth "configs/$rig.toml" --design "$design_file" -o "$out/ctl.bin"
@@ -35,7 +40,7 @@ trap 'kill $logger 2>/dev/null || true' EXIT
 sleep 0.5
 # --allow-non-rt: on a machine without the real-time privileges rtd warns and goes on.
 "$bin/rtd" --controller "$out/ctl.bin" --sim "configs/$rig.toml" --duration "$seconds" \
-  --reference "seq:hold;move:0.5@0.5;move:0@3.5" --allow-non-rt --stats-json "$out/stats.json"
+  --reference "$reference" --allow-non-rt --stats-json "$out/stats.json"
 wait $logger
 trap - EXIT
 

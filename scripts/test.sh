@@ -20,6 +20,9 @@ else
   cargo test --workspace --features rtd/comedi --no-fail-fast
 fi
 
+echo "== doc tests (nextest does not run them)"
+cargo test --workspace --doc --features rtd/comedi
+
 echo "== systemd units"
 if command -v systemd-analyze >/dev/null 2>&1; then
   # verify needs the units' /usr/local/bin/rtd{,-log}: systemd/verify.sh checks them in a
