@@ -165,7 +165,15 @@ fn dry_run_1dof_horizontal_through_the_comedi_double() {
     }
     let dir = std::env::temp_dir().join(unique_name("flexarm-comedi-double"));
     std::fs::create_dir_all(&dir).unwrap();
-    let lib = workspace_bin("libcomedi_double.so");
+    // Built as rtd's dev-dependency (in deps/) or as a workspace member (beside the binaries).
+    let bin_dir = workspace_bin("rtd").parent().unwrap().to_path_buf();
+    let lib = [
+        bin_dir.join("libcomedi_double.so"),
+        bin_dir.join("deps/libcomedi_double.so"),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
+    .expect("libcomedi_double.so is not built: run the tests with --workspace");
     std::os::unix::fs::symlink(&lib, dir.join("libcomedi.so.0")).unwrap();
     let board = format!(
         include_str!("comedi_board.toml"),
