@@ -5,25 +5,27 @@
 #
 #   scripts/dry-run.sh                                  # 1DOF, horizontal
 #   DRYRUN_RIG=rig2dof-horizontal scripts/dry-run.sh    # design file chosen to match
+#   DRYRUN_OVERRUN_POLICY=default scripts/dry-run.sh    # fault on overruns as on the rig
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 
 rig=${DRYRUN_RIG:-rig1dof-horizontal}
 seconds=${DRYRUN_SECONDS:-6}
+source scripts/rigs.sh
+design_file=$(design_file_for "$rig")
+# A smooth 0.5 rad move of the shoulder after 0.5 s and back at 3 s (the elbow by 0.3 rad on 2DOF
+# rigs): `design evaluate` measures each move as its own step.
 case "$rig" in
-  rig1dof-horizontal) design_file=configs/design-1dof.toml ;;
-  rig1dof-vertical) design_file=configs/design-1dof-vertical.toml ;;
-  rig2dof-horizontal) design_file=configs/design-2dof.toml ;;
-  rig2dof-vertical) design_file=configs/design-2dof-vertical.toml ;;
-  *) echo "unknown rig $rig" >&2; exit 2 ;;
-esac
-# A smooth 0.5 rad move of the shoulder after 0.5 s (and of the elbow by 0.3 rad on 2DOF rigs).
-case "$rig" in
-  rig2dof-*) reference="seq:hold;move:0.5@0.5|seq:hold;move:0.3@0.5" ;;
-  *) reference="seq:hold;move:0.5@0.5" ;;
+  rig2dof-*) reference="seq:hold;move:0.5@0.5;move:0@3|seq:hold;move:0.3@0.5;move:0@3" ;;
+  *) reference="seq:hold;move:0.5@0.5;move:0@3" ;;
 esac
 out=out/dry-run
+# The simulated rig has nothing to protect, and a shared or loaded machine (not PREEMPT_RT) misses
+# deadlines now and then: judge the tracking, count the overruns (stats.json), do not fault on
+# them. The rig's default policy (3 in a row or 10 a second) with DRYRUN_OVERRUN_POLICY=default.
+overrun_policy=(--overrun-consecutive 0 --overrun-per-second 0)
+if [ "${DRYRUN_OVERRUN_POLICY:-}" = default ]; then overrun_policy=(); fi
 mkdir -p "$out"
 
 cargo build --release -q -p design -p rtd
@@ -37,10 +39,11 @@ echo "== rtd-log + rtd --sim (real time, ${seconds} s)"
   --summary-json "$out/log-summary.json" &
 logger=$!
 trap 'kill $logger 2>/dev/null || true' EXIT
-sleep 0.5
 # --allow-non-rt: on a machine without the real-time privileges rtd warns and goes on.
+# --allow-root: from a root shell, a dry run may stay root (with only CAP_SYS_NICE, CAP_IPC_LOCK).
+# --wait-for-subscribers 1: the loop starts once rtd-log is connected, so it logs every sample.
 "$bin/rtd" --controller "$out/ctl.bin" --sim "configs/$rig.toml" --duration "$seconds" \
-  --reference "$reference" --allow-non-rt --stats-json "$out/stats.json"
+  --reference "$reference" --allow-non-rt --allow-root --wait-for-subscribers 1 "${overrun_policy[@]}" --stats-json "$out/stats.json"
 wait $logger
 trap - EXIT
 

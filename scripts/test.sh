@@ -7,13 +7,15 @@ bash scripts/setup.sh
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+# fuzz/ is outside the workspace (nightly-only); its targets are one line each around fuzz/checks.
+rustfmt --edition 2024 --check fuzz/fuzz_targets/*.rs
 
 echo "== cargo clippy (default, pure-Rust build)"
 cargo clippy --all-targets -- -D warnings
 echo "== cargo clippy (feature comedi)"
 cargo clippy -p comedi-sys -p rtd --features rtd/comedi --all-targets -- -D warnings
 
-echo "== tests"
+echo "== tests (fuzz/checks replays the fuzz corpus and the regression inputs)"
 if cargo nextest --version >/dev/null 2>&1; then
   cargo nextest run --workspace --features rtd/comedi --no-fail-fast
 else

@@ -60,7 +60,6 @@ fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(300));
     let mut rtd = Command::new(workspace_bin("rtd"));
     rtd.arg("--controller").arg(&ctl_bin);
     match &io {
@@ -75,12 +74,20 @@ fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
             "--duration",
             &seconds.to_string(),
             "--allow-non-rt",
+            // A no-op unless the tests run as root (CI containers do): a dry run may stay root.
+            "--allow-root",
+            // rtd-log records from the first sample however late a loaded machine starts it.
+            "--wait-for-subscribers",
+            "1",
+            "--subscriber-timeout",
+            "60",
             "--reference",
         ])
+        // Out and back, as scripts/dry-run.sh: each move is evaluated as its own step.
         .arg(if art.joint_angle_measurement.len() == 2 {
-            "seq:hold;move:0.5@0.5|seq:hold;move:0.3@0.5"
+            "seq:hold;move:0.5@0.5;move:0@3|seq:hold;move:0.3@0.5;move:0@3"
         } else {
-            "seq:hold;move:0.5@0.5"
+            "seq:hold;move:0.5@0.5;move:0@3"
         })
         // A shared CI machine is not a PREEMPT_RT lab PC: judge tracking, not the kernel.
         .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"])

@@ -53,8 +53,8 @@ fn rtd_fast_and_design_simulate_compute_identical_control_sequences() {
         allow_non_rt: true,
         stats_json: None,
         telemetry_rig: None,
-        wait_for_start: false,
         overrun: OverrunPolicy::default(),
+        ..RtOptions::default()
     };
     let port: Box<dyn TelemetryPort> = Box::new(Recorder(samples.clone()));
     let detail = "simulated rig".to_string();

@@ -3,6 +3,8 @@
 //! step and its ratio to the flop-bound time at this machine's scalar rate, measured in the same
 //! process with a scalar matrix-vector kernel.
 //!
+//! Each case is also timed with the online payload estimator (`+est`), side by side.
+//!
 //! `cargo bench -p ctl --bench step` (criterion; the summary table is printed at the end).
 
 use std::hint::black_box;
@@ -146,8 +148,40 @@ fn scalar_rate_gflops() -> f64 {
     (2 * n * n) as f64 / ns
 }
 
+/// The same case with the online payload estimator (strain channel `strain`, joint rates
+/// `rates`, and — as `design synth` makes it for 2DOF — a 17 × 17 table over θ_b2 (pot 2 is
+/// measurement 1) and the payload when `theta_table`): the step then also runs the fit and the
+/// table's row interpolation every sample.
+fn with_estimator(
+    name: &'static str,
+    c: &Case,
+    strain: usize,
+    rates: &[usize],
+    theta_table: bool,
+) -> Case {
+    let masses: Vec<f64> = (0..17).map(|k| 0.5 * k as f64 / 16.0).collect();
+    let table: Vec<f64> = masses.iter().map(|m| 400.0 * 0.05 / (0.05 + m)).collect();
+    let mut e = ctl::testing::payload_estimation(strain, rates, &masses, &table, c.artifact.ts);
+    if theta_table {
+        e.table_theta = (0..17).map(|k| -2.0 + 0.25 * k as f64).collect();
+        e.theta_measurement = 1;
+        e.table_omega2 = e
+            .table_theta
+            .iter()
+            .flat_map(|th| table.iter().map(move |w| w * (1.0 + 0.2 * th.cos())))
+            .collect();
+    }
+    let mut artifact = c.artifact.clone();
+    artifact.payload_estimator = Some(e);
+    Case {
+        name,
+        artifact,
+        ys: c.ys.clone(),
+    }
+}
+
 fn main() {
-    let cases = [
+    let plain = [
         case(
             "1dof_2modes",
             (6, 1, 4, 1),
@@ -162,6 +196,14 @@ fn main() {
             ],
         ),
     ];
+    // With the estimator: random measurements excite the fit in every sample (its worst case).
+    let est = [
+        with_estimator("1dof_2modes+est", &plain[0], 2, &[1], false),
+        with_estimator("2dof_3modes+est", &plain[1], 5, &[2, 3], true),
+    ];
+    let [a, b] = plain;
+    let [c, d] = est;
+    let cases = [a, c, b, d];
     // The benchmark must time the good path: every sample is accepted and the state stays bounded.
     for cs in &cases {
         let mut ctl = Controller::new(&cs.artifact).unwrap();
@@ -279,5 +321,35 @@ fn main() {
             bound,
             moving / bound
         );
+    }
+    // The estimator's own step, alone, against the plain step it is added to (CPU time; the
+    // `+est` rows above include it but differ from the plain rows by more than its cost on a
+    // loaded machine).
+    for (plain, with) in [(&cases[0], &cases[1]), (&cases[2], &cases[3])] {
+        let Some(p) = with.artifact.payload_estimator.as_ref() else {
+            continue;
+        };
+        let mut est = ctl::payload::PayloadEstimator::new(p, with.artifact.ts);
+        let mut k = 0usize;
+        let alone = cpu_ns(|| {
+            k = (k + 1) & 1023;
+            black_box(est.step(black_box(&with.ys[k]), None));
+        });
+        let mut ctl = Controller::new(&plain.artifact).unwrap();
+        let d = ctl.dims();
+        let (r, mut u) = (vec![0.1; d.c], vec![0.0; d.m]);
+        let mut k2 = 0usize;
+        let step = cpu_ns(|| {
+            k2 = (k2 + 1) & 1023;
+            ctl.set_payload(0.0004 * k2 as f64).unwrap();
+            ctl.step(black_box(&plain.ys[k2]), &r, &mut u).unwrap();
+        });
+        if let (Some(a), Some(s)) = (alone, step) {
+            println!(
+                "{:<14} estimator alone: {a:.0} ns CPU, plain step moving {s:.0} ns: +{:.0} %",
+                with.name,
+                100.0 * a / s
+            );
+        }
     }
 }

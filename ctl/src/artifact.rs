@@ -161,4 +161,56 @@ pub struct Artifact {
     pub limits: Limits,
     /// The worst closed-loop spectral radius over grid points and midpoints (the certificate).
     pub worst_rho: f64,
+    /// The online payload estimator that drives the payload axis (None: the payload is only set
+    /// by hand, [`crate::Controller::set_payload`]).
+    pub payload_estimator: Option<PayloadEstimation>,
+}
+
+/// Parameters of the online payload estimator (see [`crate::payload`] for the method), designed
+/// offline by `design synth` from the rig model.
+///
+/// Signals are normalised before they are filtered: strain by `strain_ref`, joint rates by
+/// `rate_ref`, time by `1/omega_ref` (so that the fitted ω² is of order 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PayloadEstimation {
+    /// Measurement index of the strain gauge whose signal is fitted (the gauge where the arm's
+    /// lowest bending mode with the joints held dominates).
+    pub strain: usize,
+    /// Measurement indices of the joint rates (tachos) whose derivatives drive the link's base.
+    pub rates: Vec<usize>,
+    /// Measurement indices of strain gauges on the links below it (2DOF: link 1), whose second
+    /// derivatives (the lower link's bending) also drive the link's base.
+    pub base_strains: Vec<usize>,
+    /// Bandwidth λ of the state-variable filter λ⁴/(s+λ)⁴, rad/s.
+    pub filter_bandwidth: f64,
+    /// Normalisation of time (rad/s), strain (in the gauge's unit) and joint rates (rad/s).
+    pub omega_ref: f64,
+    pub strain_ref: f64,
+    pub rate_ref: f64,
+    /// The mode's ω² (rad²/s²) at each (θ_b2, payload) of `table_theta` × `table_payload`,
+    /// row-major (one row of payloads per θ_b2; a single row when `table_theta` is empty), each
+    /// row strictly decreasing. `table_payload` (kg) is strictly increasing and spans the
+    /// schedule's payload axis.
+    pub table_omega2: Vec<f64>,
+    pub table_payload: Vec<f64>,
+    /// The elbow angles θ_b2 (rad, strictly increasing) of the table's rows; empty: the mode
+    /// does not depend on a joint angle (1DOF).
+    pub table_theta: Vec<f64>,
+    /// Measurement index of θ_b2 (the elbow's pot), read when `table_theta` is not empty.
+    pub theta_measurement: usize,
+    /// Forgetting factor of the least-squares fit per excited sample, in (0, 1].
+    pub forgetting: f64,
+    /// Initial and largest diagonal of the (normalised) parameter covariance.
+    pub p0: f64,
+    /// Excitation threshold: the fit advances only while the filtered strain's oscillation
+    /// amplitude exceeds this (gauge unit); below it the estimate is held.
+    pub excitation_min: f64,
+    /// Standard deviation of the payload estimate (kg) at which the confidence is ½.
+    pub sigma_ok: f64,
+    /// Confidence below which the schedule's payload is held.
+    pub conf_min: f64,
+    /// Largest rate of change of the scheduled payload, kg/s.
+    pub rate_max: f64,
+    /// The payload the schedule starts from (the rig's nominal), kg.
+    pub start: f64,
 }

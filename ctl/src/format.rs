@@ -10,7 +10,8 @@
 //! ```
 //!
 //! The file must be exactly `24 + body length` bytes. Reading checks, in this order: header
-//! length, magic, version, body length, checksum, decoding, then [`crate::validate`].
+//! length, magic, version, body length, checksum, decoding (the body must be postcard's
+//! canonical encoding of what it decodes to: no overlong integers), then [`crate::validate`].
 
 use std::path::Path;
 
@@ -20,8 +21,9 @@ use crate::validate::validate;
 
 /// The first eight bytes of every `ctl.bin`.
 pub const MAGIC: [u8; 8] = *b"FLEXCTL\0";
-/// The body layout this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The body layout this build writes and reads (2: the payload estimator's parameters; 3: its
+/// table over θ_b2 as well as the payload).
+pub const FORMAT_VERSION: u32 = 3;
 /// Size of the fixed header, bytes.
 pub const HEADER_LEN: usize = 24;
 
@@ -96,6 +98,22 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Artifact, CtlError> {
         return Err(CtlError::Decode(format!(
             "{} bytes left over after the artifact",
             left.len()
+        )));
+    }
+    // One controller, one file: postcard also reads overlong varints (0x80 0x00 for 0), so
+    // without this two files with different bytes and checksums would load as the same
+    // controller (shown by the `ctl_bin` fuzz check; RELIABILITY.md).
+    let canonical =
+        postcard::to_allocvec(&artifact).map_err(|e| CtlError::Encode(e.to_string()))?;
+    if canonical != body {
+        let at = canonical
+            .iter()
+            .zip(body)
+            .position(|(a, b)| a != b)
+            .unwrap_or(canonical.len().min(body.len()));
+        return Err(CtlError::Decode(format!(
+            "body is not in canonical postcard encoding (first difference at body byte {at}: \
+             an overlong integer?)"
         )));
     }
     validate(&artifact)?;

@@ -7,6 +7,7 @@
 //! - [`validate()`]: dimensions, finiteness, grids, stability certificate, limits;
 //! - [`runtime`]: [`Controller`], the step (Kalman data update, feed-forward, state feedback,
 //!   integral action with anti-windup, time update, schedule interpolation);
+//! - [`payload`]: the online payload estimator that drives the schedule's payload axis;
 //! - [`reference`]: reference signals, their spec grammar and the [`ReferenceShaper`];
 //! - [`run`]: the run CSV that `design simulate` and `rtd-log` write and `design evaluate`/`plot`
 //!   read ([`run::RunSchema`], [`run::RunWriter`], [`run::Run`]);
@@ -26,6 +27,7 @@
 pub mod artifact;
 pub mod error;
 pub mod format;
+pub mod payload;
 pub mod reference;
 pub mod run;
 pub mod runner;
@@ -33,7 +35,9 @@ pub mod runtime;
 pub mod testing;
 pub mod validate;
 
-pub use artifact::{Artifact, Axis, AxisVar, GridPoint, Limits, Mat, Provenance, Signal};
+pub use artifact::{
+    Artifact, Axis, AxisVar, GridPoint, Limits, Mat, PayloadEstimation, Provenance, Signal,
+};
 pub use error::CtlError;
 pub use format::{FORMAT_VERSION, HEADER_LEN, MAGIC, from_bytes, load, save, to_bytes};
 pub use reference::{Reference, ReferenceContext, ReferenceShaper};

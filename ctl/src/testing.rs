@@ -5,7 +5,9 @@
 //! wide limits. Customise each point with [`ArtifactBuilder::point`]; the closure sees the point's
 //! axis values.
 
-use crate::artifact::{Artifact, Axis, AxisVar, GridPoint, Limits, Mat, Provenance, Signal};
+use crate::artifact::{
+    Artifact, Axis, AxisVar, GridPoint, Limits, Mat, PayloadEstimation, Provenance, Signal,
+};
 
 type PointFn = Box<dyn Fn(&[f64], &mut GridPoint)>;
 
@@ -20,6 +22,7 @@ pub struct ArtifactBuilder {
     axes: Vec<Axis>,
     point_fns: Vec<PointFn>,
     limits: Option<Limits>,
+    payload_estimator: Option<PayloadEstimation>,
 }
 
 impl ArtifactBuilder {
@@ -34,7 +37,14 @@ impl ArtifactBuilder {
             axes: Vec::new(),
             point_fns: Vec::new(),
             limits: None,
+            payload_estimator: None,
         }
+    }
+
+    /// Give the artifact a payload estimator (see [`payload_estimation`]).
+    pub fn payload_estimator(mut self, p: PayloadEstimation) -> Self {
+        self.payload_estimator = Some(p);
+        self
     }
 
     pub fn ts(mut self, ts: f64) -> Self {
@@ -160,6 +170,44 @@ impl ArtifactBuilder {
             points,
             limits: self.limits.clone().unwrap_or_else(|| self.default_limits()),
             worst_rho,
+            payload_estimator: self.payload_estimator.clone(),
         }
+    }
+}
+
+/// Payload-estimator parameters for hand-built artifacts: strain measurement `strain`, joint-rate
+/// measurements `rates`, the mode's ω² (decreasing) at the payloads of `table_payload` (one row,
+/// independent of θ_b2), a 1 s
+/// memory at period `ts`, starting at the first payload of the table.
+pub fn payload_estimation(
+    strain: usize,
+    rates: &[usize],
+    table_payload: &[f64],
+    table_omega2: &[f64],
+    ts: f64,
+) -> PayloadEstimation {
+    let omega_ref = (table_omega2[0] * table_omega2[table_omega2.len() - 1])
+        .sqrt()
+        .sqrt();
+    let range = table_payload[table_payload.len() - 1] - table_payload[0];
+    PayloadEstimation {
+        strain,
+        rates: rates.to_vec(),
+        base_strains: Vec::new(),
+        filter_bandwidth: 2.0 * table_omega2[0].sqrt(),
+        omega_ref,
+        strain_ref: 1.0,
+        rate_ref: 1.0,
+        table_omega2: table_omega2.to_vec(),
+        table_payload: table_payload.to_vec(),
+        table_theta: Vec::new(),
+        theta_measurement: 0,
+        forgetting: 1.0 - ts,
+        p0: 1e4,
+        excitation_min: 0.01,
+        sigma_ok: 0.02 * range,
+        conf_min: 0.5,
+        rate_max: range,
+        start: table_payload[0],
     }
 }

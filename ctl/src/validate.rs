@@ -70,6 +70,9 @@ pub fn validate(a: &Artifact) -> Result<(), CtlError> {
     check_header_fields(a, d)?;
     check_axes(a, d)?;
     check_limits(a, d)?;
+    if let Some(e) = &a.payload_estimator {
+        crate::payload::check(e, d)?;
+    }
     let expected_points: usize = a.axes.iter().map(|ax| ax.grid.len()).product();
     if a.points.len() != expected_points {
         let shape: Vec<String> = a.axes.iter().map(|ax| ax.grid.len().to_string()).collect();

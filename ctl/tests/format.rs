@@ -136,12 +136,17 @@ fn every_body_bit_flip_is_rejected_by_the_checksum() {
 
 #[test]
 fn wrong_version_is_named() {
-    let mut bytes = to_bytes(&small_artifact()).unwrap();
-    bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
-    assert_eq!(
-        msg(&from_bytes(&bytes).unwrap_err()),
-        "format version 3, this build reads 1"
-    );
+    // 1: before the payload estimator's parameters joined the body (format 2); 2: before its
+    // table gained the θ_b2 axis (format 3).
+    for v in [1u32, 2, 4] {
+        let mut bytes = to_bytes(&small_artifact()).unwrap();
+        bytes[8..12].copy_from_slice(&v.to_le_bytes());
+        assert_eq!(
+            msg(&from_bytes(&bytes).unwrap_err()),
+            format!("format version {v}, this build reads 3")
+        );
+    }
+    assert_eq!(ctl::FORMAT_VERSION, 3);
 }
 
 #[test]
@@ -150,7 +155,7 @@ fn garbage_body_with_a_valid_checksum_does_not_decode() {
     let body = vec![0xffu8; 40];
     let mut bytes = Vec::new();
     bytes.extend_from_slice(b"FLEXCTL\0");
-    bytes.extend_from_slice(&1u32.to_le_bytes());
+    bytes.extend_from_slice(&ctl::FORMAT_VERSION.to_le_bytes());
     bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
     bytes.extend_from_slice(&body);
@@ -163,7 +168,7 @@ fn raw_bytes(a: &Artifact) -> Vec<u8> {
     let body = postcard::to_allocvec(a).unwrap();
     let mut bytes = Vec::new();
     bytes.extend_from_slice(b"FLEXCTL\0");
-    bytes.extend_from_slice(&1u32.to_le_bytes());
+    bytes.extend_from_slice(&ctl::FORMAT_VERSION.to_le_bytes());
     bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
     bytes.extend_from_slice(&body);

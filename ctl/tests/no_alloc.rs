@@ -174,3 +174,60 @@ fn runner_equals_its_parts_and_allocates_nothing() {
     assert!(runner.set_target(&[f64::NAN]).is_err());
     assert!(runner.set_target(&[]).is_err());
 }
+
+/// The step with the online payload estimator (every sample excited: random measurements),
+/// overrides and releases in between, allocates nothing.
+#[test]
+fn step_with_the_payload_estimator_allocates_nothing() {
+    let est = ctl::testing::payload_estimation(
+        6,
+        &[2, 3],
+        &[0.0, 0.1, 0.25, 0.5],
+        &[1800.0, 900.0, 500.0, 250.0],
+        0.01,
+    );
+    let a = ArtifactBuilder::new(16, 2, 8, 2)
+        .axis(AxisVar::Theta2, &[-1.0, 0.0, 1.0])
+        .axis(AxisVar::Payload, &[0.0, 0.25, 0.5])
+        .payload_estimator(ctl::PayloadEstimation {
+            base_strains: vec![4, 5],
+            // A table over θ_b2 too (pot 2 is measurement 1): the row interpolation runs.
+            table_theta: vec![-1.0, 0.0, 1.0],
+            theta_measurement: 1,
+            table_omega2: [1.0, 1.2, 1.0]
+                .iter()
+                .flat_map(|f| est.table_omega2.iter().map(move |w| f * w))
+                .collect(),
+            ..est
+        })
+        .build();
+    let mut c = Controller::new(&a).unwrap();
+    let mut rng = Rng(8);
+    let ys: Vec<[f64; 8]> = (0..3000)
+        .map(|_| {
+            let mut y = [0.0; 8];
+            for v in &mut y {
+                *v = rng.uniform(-1.0, 1.0);
+            }
+            y
+        })
+        .collect();
+    let (excited, n) = counted(|| {
+        let mut u = [0.0; 2];
+        let mut excited = 0;
+        for (k, y) in ys.iter().enumerate() {
+            if k == 1000 {
+                c.set_payload(0.3).unwrap();
+            }
+            if k == 2000 {
+                c.release_payload();
+            }
+            c.step(y, &[0.0, 0.0], &mut u).unwrap();
+            excited += usize::from(c.payload_estimator().unwrap().excited());
+        }
+        excited
+    });
+    assert_eq!(n, 0, "{n} allocations in 3000 steps");
+    assert!(excited > 2000, "the fit ran ({excited} excited samples)");
+    assert!(c.payload_estimate().is_finite() && c.payload().is_finite());
+}

@@ -2,6 +2,8 @@
 //! time (simulated seconds per wall-clock second) for the default 1DOF and 2DOF rigs and designs,
 //! and where the time goes: the plant alone (`SimRig` read + RK4 write), the controller alone
 //! (`ctl::Runner::step`), and the whole `design::simulate::simulate` writing CSV to a sink.
+//! Then the run writer alone, side by side with the `format!("{v}")` formatting it replaced,
+//! on the rows of the same run (and checked to write the same numbers).
 
 use ctl::{Reference, ReferenceContext, Runner};
 use design::run::{RunSchema, RunWriter};
@@ -40,6 +42,13 @@ fn case(label: &str, rig_file: &str, design_file: &str, modes: Option<usize>, re
     let samples = (duration / ts).round() as usize;
     let ctx = ReferenceContext::from_artifact(&art);
 
+    {
+        let r = Reference::parse(reference, &ctx).unwrap();
+        let mut w = RunWriter::new(Vec::new(), RunSchema::from_artifact(&art)).unwrap();
+        simulate(&rig, &art, r, &SimSpec::new(duration, 1), &mut w).unwrap();
+        let csv = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        writer_vs_std(label, &csv, RunSchema::from_artifact(&art));
+    }
     let full = best(3, || {
         let r = Reference::parse(reference, &ctx).unwrap();
         let mut w = RunWriter::new(std::io::sink(), RunSchema::from_artifact(&art)).unwrap();
@@ -80,6 +89,95 @@ fn case(label: &str, rig_file: &str, design_file: &str, modes: Option<usize>, re
         controller / samples as f64 * 1e6,
         100.0 * controller / full,
         (full - plant - controller).max(0.0) / samples as f64 * 1e6,
+    );
+}
+
+/// Every row of `csv` (a run file) written again, once through `RunWriter` and once with the
+/// standard `{}` formatting it used before; µs per row of each, the outputs asserted equal.
+fn writer_vs_std(label: &str, csv: &str, schema: RunSchema) {
+    let lines: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    let (nj, ny, nu, nx, nc, ns) = (
+        schema.joints.len(),
+        schema.measurements.len(),
+        schema.inputs.len(),
+        schema.states.len(),
+        schema.controlled.len(),
+        schema.sched.len(),
+    );
+    let write_all = |out: &mut Vec<u8>| {
+        let mut w = RunWriter::new(std::mem::take(out), schema.clone()).unwrap();
+        for v in &lines {
+            let mut k = 1;
+            let mut take = |n: usize| {
+                let s = &v[k..k + n];
+                k += n;
+                s
+            };
+            let (refs, y, u, xhat, yc, sched) =
+                (take(nj), take(ny), take(nu), take(nx), take(nc), take(ns));
+            w.write_row(&design::run::RunRow {
+                t: v[0],
+                refs,
+                y,
+                u,
+                xhat,
+                yc,
+                sched,
+                fault: v[k] as u32,
+                payload_est: v[k + 1],
+                payload_conf: v[k + 2],
+            })
+            .unwrap();
+        }
+        *out = w.into_inner().unwrap();
+    };
+    let std_all = |out: &mut Vec<u8>| {
+        use std::fmt::Write as _;
+        out.clear();
+        out.extend_from_slice(schema.header().as_bytes());
+        out.push(b'\n');
+        let mut line = String::new();
+        for v in &lines {
+            line.clear();
+            let n = v.len();
+            for (i, x) in v.iter().enumerate() {
+                let sep = if i == 0 { "" } else { "," };
+                if i == n - 3 {
+                    let _ = write!(line, "{sep}{}", *x as u32);
+                } else {
+                    let _ = write!(line, "{sep}{x}");
+                }
+            }
+            line.push('\n');
+            out.extend_from_slice(line.as_bytes());
+        }
+    };
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    write_all(&mut a);
+    std_all(&mut b);
+    // The same numbers (the digits may differ at exact ties, see ctl::run::float).
+    let read = |x: &[u8]| {
+        design::run::Run::parse(std::str::from_utf8(x).unwrap(), label)
+            .unwrap()
+            .data
+    };
+    assert!(
+        read(&a) == read(&b),
+        "{label}: RunWriter and the std formatting differ"
+    );
+    let fast = best(5, || write_all(&mut a));
+    let slow = best(5, || std_all(&mut b));
+    let rows = lines.len() as f64;
+    println!(
+        "{label:<34} run writer {:.2} µs/row vs std `{{}}` formatting {:.2} µs/row ({:.1}× faster), {} columns",
+        fast / rows * 1e6,
+        slow / rows * 1e6,
+        slow / fast,
+        lines[0].len()
     );
 }
 

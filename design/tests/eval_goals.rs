@@ -12,7 +12,7 @@ use support::{Synth, scratch};
 fn goal_table_passes_and_fails_on_the_bound() {
     // ζ = 0.5, ω = 10: overshoot 16.3 %.
     let m = evaluate(&Run::parse(&Synth::default().csv(), "s.csv").unwrap()).unwrap();
-    let os = m.joints[0].step.unwrap().overshoot_pct;
+    let os = m.joints[0].steps[0].overshoot_pct;
     let text = format!(
         "[model]\nmodes = 2\n\n[goals]\novershoot_pct = {}\npeak_u_v = 4.0\n",
         os + 1e-9
@@ -137,7 +137,7 @@ fn evaluate_exit_code_follows_the_goals() {
     );
     let os = rows.iter().find(|r| r["goal"] == "overshoot_pct").unwrap();
     assert_eq!(os["pass"], true);
-    let ts = v["metrics"]["joints"][0]["step"]["settling_time"]
+    let ts = v["metrics"]["joints"][0]["steps"][0]["settling_time"]
         .as_f64()
         .unwrap();
     assert!(ts > 0.5 && ts < 1.0, "{ts}");

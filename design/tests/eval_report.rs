@@ -25,11 +25,19 @@ fn report_renders_every_table_in_markdown_and_html() {
     doc.push(goals_block(&rows));
     doc.push(stats_block(&summarize(&[m.clone(), m.clone()])));
     let margins = Margins {
+        closed_loop_stable: true,
         gain_crossover_rad_s: Some(20.0),
         phase_margin_deg: Some(45.0),
-        phase_crossover_rad_s: None,
-        gain_margin: None,
-        gain_margin_db: None,
+        phase_crossover_rad_s: Some(300.0),
+        gain_margin: Some(2.0),
+        gain_margin_db: Some(6.0206),
+        lower_phase_crossover_rad_s: None,
+        lower_gain_margin: None,
+        lower_gain_margin_db: None,
+        disk_margin: Some(0.5),
+        disk_margin_rad_s: Some(25.0),
+        disk_gain_margin_db: Some(4.437),
+        disk_phase_margin_deg: Some(28.07),
     };
     doc.push(margins_block(&[("u|motor1".into(), margins)]));
     doc.push(Block::Figure {
@@ -45,7 +53,9 @@ fn report_renders_every_table_in_markdown_and_html() {
     assert_eq!(md.matches("\n|---|").count(), 6, "{md}");
     assert!(md.contains("| settling_time_s | theta1 |") && md.contains("**FAIL**"));
     assert!(
-        md.contains("| u\\|motor1 | 20.0000 | 45.0000 | – | – |"),
+        md.contains(
+            "| u\\|motor1 | stable | 20.0000 | 45.0000 | 6.02 (300.0) | – | 0.5000 | 4.44, 28.0700 |"
+        ),
         "{md}"
     );
     assert!(md.contains("![step response](step.svg)"));

@@ -248,7 +248,7 @@ fn metrics_of_a_first_order_run() {
         "{} vs {rms}",
         j.rms_tip_error_rad
     );
-    let s = j.step.unwrap();
+    let s = j.steps[0];
     assert!((s.settling_time.unwrap() - tau * 50f64.ln()).abs() < 1e-5);
     // ∫ 25 e^{−2t} cos² 3t dt = 12.5[(1 − e^{−2T})/2 + (e^{−2T}(6 sin 6T − 2 cos 6T) + 2)/40].
     let e2 = (-2.0 * big_t).exp();
@@ -277,7 +277,7 @@ fn residual_strain_ignores_static_bending_and_decays() {
     let (s0, s1) = (&m0.strains[0], &m1.strains[0]);
     assert_eq!(s0.name, "sg1");
     let from = s0.from_s.unwrap();
-    let settle = m0.joints[0].step.unwrap().settling_time.unwrap();
+    let settle = m0.joints[0].steps[0].settling_time.unwrap();
     assert!((from - settle).abs() < 1e-12);
     assert!((s0.rms.unwrap() - s1.rms.unwrap()).abs() < 1e-12);
     assert!((s0.peak.unwrap() - s1.peak.unwrap()).abs() < 1e-12);
@@ -385,17 +385,17 @@ fn two_joints_are_evaluated_separately_and_vibration_waits_for_the_slower() {
     let ts: Vec<f64> = m
         .joints
         .iter()
-        .map(|j| j.step.unwrap().settling_time.unwrap())
+        .map(|j| j.steps[0].settling_time.unwrap())
         .collect();
     assert!(
         (ts[0] - tau1 * 50f64.ln()).abs() < 1e-5 && (ts[1] - tau2 * 50f64.ln()).abs() < 1e-5,
         "{ts:?}"
     );
     assert_eq!(
-        (m.joints[1].tip.as_str(), m.joints[1].step.unwrap().r_final),
+        (m.joints[1].tip.as_str(), m.joints[1].steps[0].r_final),
         ("yc_tip2", -0.3)
     );
-    assert!((m.joints[1].step.unwrap().rise_time.unwrap() - tau2 * 9f64.ln()).abs() < 1e-5);
+    assert!((m.joints[1].steps[0].rise_time.unwrap() - tau2 * 9f64.ln()).abs() < 1e-5);
     for s in &m.strains {
         assert!((s.from_s.unwrap() - ts[1]).abs() < 1e-12, "{s:?}");
     }

@@ -172,11 +172,19 @@ fn dm(m: &ctl::Mat) -> DMatrix<f64> {
     DMatrix::from_row_slice(m.rows, m.cols, &m.data)
 }
 
-/// Separation: the closed loop has eig(A_aug − B_aug [K_c K_z]) with the integrator-augmented
-/// plant A_aug = [[A, 0], [−C_p, I]], B_aug = [B; 0], and eig(A (I − K_est C_m)) of the current
-/// estimator.
-fn separation_poles(gp: &ctl::GridPoint) -> Vec<nalgebra::Complex<f64>> {
-    let (a, b, cm, cc, kest, kc, kz) = (
+type Matrices = (
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+);
+
+/// A grid point's A, B, C_m, C_c, K_est, K_c, K_z as nalgebra matrices.
+fn matrices(gp: &ctl::GridPoint) -> Matrices {
+    (
         dm(&gp.a_d),
         dm(&gp.b_d),
         dm(&gp.c_m),
@@ -184,7 +192,14 @@ fn separation_poles(gp: &ctl::GridPoint) -> Vec<nalgebra::Complex<f64>> {
         dm(&gp.k_est),
         dm(&gp.k_c),
         dm(&gp.k_z),
-    );
+    )
+}
+
+/// Separation: the closed loop has eig(A_aug − B_aug [K_c K_z]) with the integrator-augmented
+/// plant A_aug = [[A, 0], [−C_p, I]], B_aug = [B; 0], and eig(A (I − K_est C_m)) of the current
+/// estimator.
+fn separation_poles(gp: &ctl::GridPoint) -> Vec<nalgebra::Complex<f64>> {
+    let (a, b, cm, cc, kest, kc, kz) = matrices(gp);
     let (n, m, cz) = (a.nrows(), b.ncols(), kz.ncols());
     let mut aa = DMatrix::zeros(n + cz, n + cz);
     aa.view_mut((0, 0), (n, n)).copy_from(&a);
@@ -229,7 +244,7 @@ fn lqg_loop_closes_to_the_separation_poles() {
         let gp = random_point(&mut rng, n, m, p, c, cz);
         let expect = separation_poles(&gp);
         for input in 0..m {
-            let l = lqg_loop(&gp, 0.01, input).unwrap();
+            let l = lqg_loop(&gp, 0.01, input, 0).unwrap();
             assert_eq!(l.a.nrows(), 2 * n + cz);
             let closed = poles(&(&l.a - &l.b * &l.c));
             assert_same_poles(&closed, &expect, &format!("trial {trial} input {input}"));
@@ -282,4 +297,113 @@ fn schedule_pole_sets_cover_every_grid_point() {
             .header()
             .starts_with("t [s],ref_theta_t1 [rad],y0 [rad],y1 [rad],u_u0 [V],xhat_x0 [1]")
     );
+}
+
+/// A random grid point whose controller carries input-disturbance states as
+/// `[estimator] disturbance_model` builds them: A = [[A_p, B_p], [0, I]], B = [B_p; 0],
+/// C_m = [C_mp, 0], K_c = [K_p, I], controlled outputs on the plant states only.
+fn random_disturbance_point(
+    rng: &mut Rng,
+    np: usize,
+    m: usize,
+    p: usize,
+    cz: usize,
+) -> (ctl::GridPoint, DMatrix<f64>) {
+    let n = np + m;
+    let (ap, bp) = (rng.mat(np, np, 0.6), rng.mat(np, m, 1.0));
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (np, np)).copy_from(&ap);
+    a.view_mut((0, np), (np, m)).copy_from(&bp);
+    a.view_mut((np, np), (m, m)).fill_with_identity();
+    let mut b = DMatrix::zeros(n, m);
+    b.view_mut((0, 0), (np, m)).copy_from(&bp);
+    let mut cm = DMatrix::zeros(p, n);
+    cm.view_mut((0, 0), (p, np)).copy_from(&rng.mat(p, np, 1.0));
+    let mut cc = DMatrix::zeros(2 * cz.max(1), n);
+    cc.view_mut((0, 0), (2 * cz.max(1), np))
+        .copy_from(&rng.mat(2 * cz.max(1), np, 1.0));
+    let mut kc = DMatrix::zeros(m, n);
+    kc.view_mut((0, 0), (m, np)).copy_from(&rng.mat(m, np, 0.5));
+    kc.view_mut((0, np), (m, m)).fill_with_identity();
+    let mut gp = random_point(rng, n, m, p, cz.max(1), cz);
+    gp.a_d = mat(&a);
+    gp.b_d = mat(&b);
+    gp.c_m = mat(&cm);
+    gp.c_c = mat(&cc);
+    gp.k_c = mat(&kc);
+    gp.k_est = mat(&rng.mat(n, p, 0.5));
+    (gp, ap)
+}
+
+/// The closed loop of a plant without disturbance states under a controller with them: the
+/// regulator eig([[A_p − B_p K_p, −B_p K_z], [−C_pp, I]]) (the true d is 0) and the estimator
+/// eig(A (I − K_est C_m)) of the augmented model.
+fn disturbance_separation_poles(gp: &ctl::GridPoint, np: usize) -> Vec<nalgebra::Complex<f64>> {
+    let (a, b, cm, cc, kest, kc, kz) = matrices(gp);
+    let (n, cz) = (a.nrows(), kz.ncols());
+    let mut aa = DMatrix::zeros(np + cz, np + cz);
+    aa.view_mut((0, 0), (np, np))
+        .copy_from(&(a.view((0, 0), (np, np)) - b.rows(0, np) * kc.columns(0, np)));
+    aa.view_mut((0, np), (np, cz))
+        .copy_from(&(-b.rows(0, np) * &kz));
+    aa.view_mut((np, 0), (cz, np))
+        .copy_from(&(-cc.view((0, 0), (cz, np))));
+    aa.view_mut((np, np), (cz, cz)).fill_with_identity();
+    let est = &a * (DMatrix::identity(n, n) - &kest * &cm);
+    poles(&aa).into_iter().chain(poles(&est)).collect()
+}
+
+#[test]
+fn disturbance_states_are_controller_states_not_plant_poles() {
+    // Regression: the pole map showed the d_* random walks as open-loop plant poles at z = 1,
+    // and the loop carried them on the plant side too (uncontrollable modes at z = 1 in the
+    // "closed loop").
+    let (np, m, p, cz) = (3, 1, 2, 1);
+    let art = ctl::testing::ArtifactBuilder::new(np + m, m, p, 1)
+        .axis(ctl::AxisVar::Payload, &[0.0, 0.5])
+        .point(move |at, gp| {
+            let mut rng = Rng(7 + (at[0] * 10.0) as u64);
+            *gp = ctl::GridPoint {
+                at: gp.at.clone(),
+                ..random_disturbance_point(&mut rng, np, m, p, cz).0
+            };
+        })
+        .build();
+    let mut art = art;
+    art.states[np] = "d_u0".into();
+    assert_eq!(design::plot::disturbance_states(&art), 1);
+    let sets = schedule_pole_sets(&art).unwrap();
+    assert_eq!(sets.len(), 3, "plant, disturbance model, closed loop");
+    let (plant, dist, closed) = (&sets[0], &sets[1], &sets[2]);
+    assert!(!plant.closed && !dist.closed && closed.closed);
+    assert!(dist.label.contains("d_*"), "{}", dist.label);
+    // The plant set is A_p's eigenvalues; the disturbance set the random walks at z = 1.
+    let expect_open: Vec<_> = art
+        .points
+        .iter()
+        .flat_map(|gp| poles(&dm(&gp.a_d).view((0, 0), (np, np)).into_owned()))
+        .collect();
+    assert_same_poles(&plant.poles, &expect_open, "plant");
+    assert_eq!(dist.poles.len(), 2 * m);
+    assert!(dist.poles.iter().all(|z| (z - 1.0).norm() < 1e-12));
+    // Closed loop: n_p + n + c_z per point, the separation poles, none left at z = 1.
+    assert_eq!(closed.poles.len(), 2 * (np + (np + m) + cz));
+    let expect: Vec<_> = art
+        .points
+        .iter()
+        .flat_map(|gp| disturbance_separation_poles(gp, np))
+        .collect();
+    assert_same_poles(&closed.poles, &expect, "closed loop");
+    let nearest_one = closed
+        .poles
+        .iter()
+        .map(|z| (z - 1.0).norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        nearest_one > 1e-6,
+        "a closed-loop pole at z = 1: {nearest_one}"
+    );
+    // An artifact without the naming convention has no disturbance states.
+    art.states[np] = "x3".into();
+    assert_eq!(design::plot::disturbance_states(&art), 0);
 }

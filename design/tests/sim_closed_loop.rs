@@ -260,22 +260,35 @@ const DIST: f64 = -36.0;
 fn tracks_with_more_modes(rig_name: &str, design: &str, art: &Artifact, reference: &str) {
     let base = rig(rig_name);
     let plant = base.with_modes(base.fidelity.modes_per_link + 1);
-    let run = run_of(&plant, art, reference, &SimSpec::new(4.0, 9));
-    let m = evaluate(&run).unwrap();
     let goals = Goals::read(&cfg(design)).unwrap();
-    let rows = check(&m, &goals);
-    for r in &rows {
-        eprintln!(
-            "{rig_name} {} {} {:?} ≤ {} {}",
-            r.goal, r.channel, r.value, r.bound, r.pass
+    let grid = &art
+        .axes
+        .iter()
+        .find(|a| a.var == ctl::AxisVar::Payload)
+        .expect("a payload axis")
+        .grid;
+    // At the rig's nominal payload and at both ends of the schedule, the plant and the controller
+    // agreeing on it (the online estimator starts there and has nothing to correct).
+    for payload in [base.payload, grid[0], grid[grid.len() - 1]] {
+        let mut spec = SimSpec::new(4.0, 9);
+        spec.controller_payload = Some(payload);
+        spec.plant_payload = Some(payload);
+        let run = run_of(&plant, art, reference, &spec);
+        let m = evaluate(&run).unwrap();
+        let rows = check(&m, &goals);
+        for r in &rows {
+            eprintln!(
+                "{rig_name} {payload} kg {} {} {:?} ≤ {} {}",
+                r.goal, r.channel, r.value, r.bound, r.pass
+            );
+        }
+        assert!(rows.len() >= 5, "{design}: goals missing");
+        assert!(
+            rows.iter().all(|r| r.pass),
+            "{design} on {} modes at {payload} kg: {rows:#?}",
+            plant.fidelity.modes_per_link
         );
     }
-    assert!(rows.len() >= 5, "{design}: goals missing");
-    assert!(
-        rows.iter().all(|r| r.pass),
-        "{design} on {} modes: {rows:#?}",
-        plant.fidelity.modes_per_link
-    );
 }
 
 #[test]

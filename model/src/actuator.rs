@@ -52,6 +52,38 @@ impl Actuator {
     /// τ_f = [τ_c + (τ_s − τ_c) e^{−(v/5v_s)²}]·tanh(v/v_s); viscous friction is in `damping`.
     pub fn friction(&self, v: f64, v_s: f64) -> f64 {
         let s = v / (5.0 * v_s);
-        (self.coulomb + (self.stiction - self.coulomb) * (-s * s).exp()) * (v / v_s).tanh()
+        (self.coulomb + (self.stiction - self.coulomb) * (-s * s).exp()) * tanh(v / v_s)
+    }
+}
+
+/// tanh x = −expm1(−2|x|) / (2 + expm1(−2|x|)), signed like x: the one `expm1` libm's `tanh`
+/// evaluates too, without its range dispatch (the friction law runs in every RK4 stage).
+/// Within a few ulp of `f64::tanh` everywhere: expm1 keeps the relative accuracy near 0, and for
+/// large |x| it saturates at −1, giving ±1.
+fn tanh(x: f64) -> f64 {
+    let t = (-2.0 * x.abs()).exp_m1();
+    (-t / (2.0 + t)).copysign(x)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tanh_matches_the_standard_library_to_a_few_ulp() {
+        let mut x = 1e-300;
+        while x < 800.0 {
+            for v in [x, -x, x * 1.37, -x * 2.9] {
+                let (got, want) = (super::tanh(v), v.tanh());
+                assert!(
+                    (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                    "tanh({v}) = {got}, std {want}"
+                );
+            }
+            x *= 1.01;
+        }
+        assert_eq!(super::tanh(0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(super::tanh(-0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(super::tanh(f64::INFINITY), 1.0);
+        assert_eq!(super::tanh(f64::NEG_INFINITY), -1.0);
+        assert!(super::tanh(f64::NAN).is_nan());
     }
 }

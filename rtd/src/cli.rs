@@ -11,8 +11,12 @@ Examples:
   rtd --controller ctl.bin --sim configs/rig1.toml --duration 10 --stats-json stats.json
   # CI: as fast as possible, normal priority, no privileges needed:
   rtd --controller ctl.bin --sim configs/rig1.toml --duration 5 --fast --seed 7 --allow-non-rt
+  # The simulated rig carries 0.2 kg, which the controller's payload estimator must find:
+  rtd --controller ctl.bin --sim configs/rig1.toml --plant-payload 0.2 --duration 5 --allow-non-rt
   # On the lab PC, loop on isolated CPU 3 at priority 85:
   rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --cpu 3 --priority 85
+  # Started by root: become the daemon's user, keeping only CAP_SYS_NICE and CAP_IPC_LOCK:
+  rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --user flexarm
   # How ready is this machine?
   rtd check
   # What does this Comedi card offer? (prints a starting [io] section for the rig file)
@@ -55,6 +59,10 @@ pub struct Cli {
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
 
+    /// True payload on the simulated rig, kg, unknown to the controller (--sim only).
+    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
+    pub plant_payload: Option<f64>,
+
     /// CPU for the loop thread (default: the first isolated CPU, if any).
     #[arg(long, value_name = "N")]
     pub cpu: Option<usize>,
@@ -66,6 +74,21 @@ pub struct Cli {
     /// Warn and continue where a real-time privilege is missing (tests, CI).
     #[arg(long)]
     pub allow_non_rt: bool,
+
+    /// Started as root: become this user (its groups, gid and uid), keeping only CAP_SYS_NICE
+    /// and CAP_IPC_LOCK.
+    #[arg(long, value_name = "NAME")]
+    pub user: Option<String>,
+
+    /// Stay root when started as root (tests, dry runs; capabilities are still dropped to
+    /// CAP_SYS_NICE and CAP_IPC_LOCK). Without it or --user, rtd refuses to run as root.
+    #[arg(long)]
+    pub allow_root: bool,
+
+    /// Fault when a measurement reads bit-identical for this many samples in a row (a frozen
+    /// sensor or converter; 0: off). Needs sensor noise of at least ~1 ADC step (docs/faults.md).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub stuck_samples: u32,
 
     /// At exit, write {cycles, overruns, final_state, latency_ns, compute_ns} here.
     #[arg(long, value_name = "FILE")]
@@ -82,6 +105,15 @@ pub struct Cli {
     /// Stay armed (safe output) until a start command arrives.
     #[arg(long)]
     pub wait_for_start: bool,
+
+    /// Before running, wait until N telemetry subscribers (rtd-log) are connected, so they
+    /// record from the first sample; after --subscriber-timeout, warn and run anyway.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub wait_for_subscribers: usize,
+
+    /// How long --wait-for-subscribers waits, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_timeout)]
+    pub subscriber_timeout: f64,
 
     /// Fault after this many overruns in a row (0: never).
     #[arg(long, value_name = "N", default_value_t = 3)]
@@ -119,8 +151,12 @@ pub enum CliError {
     Daemon(#[from] daemon::DaemonError),
     #[error("--duration {0}: expected a positive finite number of seconds")]
     Duration(f64),
+    #[error("--plant-payload {0}: expected a finite mass ≥ 0 kg")]
+    PlantPayload(f64),
     #[error("{0}")]
     Usage(String),
+    #[error(transparent)]
+    Privilege(#[from] crate::rt::privilege::PrivilegeError),
 }
 
 impl Cli {
@@ -150,11 +186,22 @@ impl Cli {
         {
             return Err(CliError::Duration(d));
         }
+        if let Some(m) = self.plant_payload {
+            if self.sim.is_none() {
+                return Err(CliError::Usage(
+                    "--plant-payload sets the simulated rig's payload: it needs --sim".into(),
+                ));
+            }
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(CliError::PlantPayload(m));
+            }
+        }
         Ok(DaemonOptions {
             controller,
             plant,
             reference: self.reference.clone(),
             seed: self.seed,
+            plant_payload: self.plant_payload,
             rt: RtOptions {
                 duration: self.duration,
                 fast: self.fast,
@@ -164,6 +211,9 @@ impl Cli {
                 stats_json: self.stats_json.clone(),
                 telemetry_rig: None,
                 wait_for_start: self.wait_for_start,
+                wait_for_subscribers: self.wait_for_subscribers,
+                subscriber_timeout: std::time::Duration::from_secs_f64(self.subscriber_timeout),
+                stuck_samples: self.stuck_samples,
                 overrun: crate::looping::OverrunPolicy {
                     max_consecutive: self.overrun_consecutive,
                     max_per_second: self.overrun_per_second,
@@ -192,6 +242,12 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
         return probe(device, *json);
     }
     let mut opts = cli.options()?;
+    // Before anything else: never root, only CAP_SYS_NICE and CAP_IPC_LOCK, no_new_privs.
+    let privs = crate::rt::privilege::drop_privileges(&crate::rt::privilege::PrivilegeOptions {
+        user: cli.user.clone(),
+        allow_root: cli.allow_root,
+    })?;
+    tracing::info!("[ 0/10] {:<34} ok: {privs}", "drop privileges");
     if !cli.no_telemetry {
         // Services live under flexarm/<rig>/, the rig the artifact names (resolved in run()).
         opts.rt.telemetry_rig = Some(String::new());
@@ -236,4 +292,14 @@ fn probe(device: &std::path::Path, _json: bool) -> Result<i32, CliError> {
         "cannot probe {}: rtd was built without the `comedi` feature (cargo build -p rtd --features comedi)",
         device.display()
     )))
+}
+
+/// `--subscriber-timeout`: finite, 0 to one hour.
+fn parse_timeout(s: &str) -> Result<f64, String> {
+    let t: f64 = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if (0.0..=3600.0).contains(&t) {
+        Ok(t)
+    } else {
+        Err(format!("{s}: a timeout is 0 to 3600 s"))
+    }
 }

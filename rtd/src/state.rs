@@ -75,6 +75,8 @@ pub mod fault {
     pub const SAFE_OUTPUT: u32 = 1 << 22;
     /// `clock_nanosleep` failed with an error other than EINTR.
     pub const CLOCK: u32 = 1 << 23;
+    /// A measurement read bit-identical for `--stuck-samples` cycles (a frozen sensor).
+    pub const STUCK: u32 = 1 << 24;
 
     /// The bit of an I/O fault.
     pub fn io(f: crate::io::IoFault) -> u32 {
@@ -88,7 +90,7 @@ pub mod fault {
 
     /// Names of the set bits, for messages (off the real-time path).
     pub fn describe(word: u32) -> String {
-        const NAMES: [(u32, &str); 15] = [
+        const NAMES: [(u32, &str); 16] = [
             (WRONG_LENGTH, "wrong slice length"),
             (NON_FINITE_MEASUREMENT, "non-finite measurement"),
             (MEASUREMENT_OUT_OF_RANGE, "measurement out of range"),
@@ -104,6 +106,7 @@ pub mod fault {
             (STALL, "loop stalled"),
             (SAFE_OUTPUT, "safe output failed"),
             (CLOCK, "clock failure"),
+            (STUCK, "sensor stuck"),
         ];
         let names: Vec<&str> = NAMES
             .iter()

@@ -37,7 +37,7 @@ fn write_controller(dir: &Path) {
     std::fs::write(dir.join("rig.toml"), RIG_IO).expect("write rig");
 }
 
-const RUN: [&str; 13] = [
+const RUN: [&str; 14] = [
     "--controller",
     "ctl.bin",
     "--comedi",
@@ -49,6 +49,7 @@ const RUN: [&str; 13] = [
     "0.2",
     "--no-telemetry",
     "--allow-non-rt",
+    "--allow-root",
     "--stats-json",
     "stats.json",
 ];

@@ -90,3 +90,35 @@ fn usage_errors_are_refused_with_a_message() {
     assert_ne!(code, 0);
     assert!(err.contains("duration") || err.contains("-1"), "{err}");
 }
+
+#[test]
+fn plant_payload_is_for_the_simulated_rig_and_must_be_a_mass() {
+    // Only with --sim (a real rig's payload is what it is).
+    let (code, _, err) = rtd(&[
+        "--controller",
+        "c.bin",
+        "--comedi",
+        "/dev/comedi0",
+        "--rig",
+        "a.toml",
+        "--plant-payload",
+        "0.2",
+    ]);
+    assert_ne!(code, 0, "{err}");
+    assert!(
+        err.contains("--plant-payload") && err.contains("--sim"),
+        "{err}"
+    );
+    for bad in ["-0.1", "NaN", "inf"] {
+        let (code, _, err) = rtd(&[
+            "--controller",
+            "c.bin",
+            "--sim",
+            "a.toml",
+            "--plant-payload",
+            bad,
+        ]);
+        assert_ne!(code, 0, "{bad}: {err}");
+        assert!(err.contains("--plant-payload"), "{bad}: {err}");
+    }
+}

@@ -39,6 +39,7 @@ fn rtd(controller: &Path, sim: &Path) -> (i32, String) {
             "0.05",
             "--no-telemetry",
             "--allow-non-rt",
+            "--allow-root",
         ])
         .env("RUST_LOG", "warn")
         .output()

@@ -33,8 +33,16 @@ fn sigterm_mid_motion_ends_with_the_safe_output_and_a_complete_log() {
         ..RtOptions::default()
     };
     let tel = RecTel::default();
-    let killer = std::thread::spawn(|| {
-        std::thread::sleep(Duration::from_millis(300));
+    let seen = tel.seen.clone();
+    let killer = std::thread::spawn(move || {
+        // 300 cycles into the run (a fixed delay raced the start-up on a loaded machine: the
+        // mlockall and the prefault can take longer than the delay).
+        let t0 = std::time::Instant::now();
+        while seen.load(std::sync::atomic::Ordering::SeqCst) < 300
+            && t0.elapsed() < Duration::from_secs(20)
+        {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         // SAFETY: signalling our own process.
         unsafe { libc::kill(libc::getpid(), libc::SIGTERM) };
     });

@@ -139,6 +139,8 @@ fn the_loop_thread_allocates_nothing_after_arming() {
     cfg.max_cycles = Some(300);
     cfg.overrun.max_consecutive = 0;
     cfg.overrun.max_per_second = 0;
+    // The stuck-sensor check runs every cycle (a limit it never reaches).
+    cfg.stuck_samples = 1_000_000;
     let (out, allocs) = std::thread::spawn(move || {
         let (mut sim, mut law, mut tel) = (sim, law, tel);
         let shared = Shared::default();

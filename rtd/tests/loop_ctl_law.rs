@@ -76,3 +76,54 @@ fn ctl_law_and_ctl_runner_give_identical_voltages() {
         "the comparison must exercise a non-trivial control"
     );
 }
+
+/// The operator's payload commands reach the controller: an override fixes the scheduled
+/// payload, a release hands it back to the online estimator (which then moves it, rate-limited,
+/// towards its estimate), and the sample carries the estimate and its confidence.
+#[test]
+fn payload_override_and_release_reach_the_estimator() {
+    let masses: Vec<f64> = (0..9).map(|k| 0.05 * k as f64).collect();
+    let table: Vec<f64> = masses.iter().map(|m| 400.0 * 0.05 / (0.05 + m)).collect();
+    let mut est = ctl::testing::payload_estimation(2, &[1], &masses, &table, 1e-3);
+    est.start = 0.1;
+    let mut a = artifact();
+    a.axes = vec![ctl::Axis {
+        var: ctl::AxisVar::Payload,
+        grid: vec![0.0, 0.4],
+    }];
+    let mut p1 = a.points[0].clone();
+    a.points[0].at = vec![0.0];
+    p1.at = vec![0.4];
+    a.points.push(p1);
+    a.payload_estimator = Some(est);
+    let ctx = ctl::ReferenceContext::from_artifact(&a);
+    let mut law = CtlLaw::new(&a, ctl::Reference::parse("hold", &ctx).unwrap()).unwrap();
+    let mut u = [0.0];
+    let y = [0.0, 0.0, 0.0];
+    law.start(&y);
+    law.step(0.0, &y, &mut u).unwrap();
+    assert_eq!(
+        law.controller().payload(),
+        0.1,
+        "starts at the nominal payload"
+    );
+    law.command(&Command::new(
+        CommandKind::PayloadOverride,
+        1,
+        [0.3, 0.0, 0.0, 0.0],
+    ))
+    .unwrap();
+    law.step(1e-3, &y, &mut u).unwrap();
+    assert_eq!(law.controller().payload(), 0.3);
+    assert!(law.controller().payload_overridden());
+    law.command(&Command::new(CommandKind::PayloadRelease, 2, [0.0; 4]))
+        .unwrap();
+    assert!(!law.controller().payload_overridden());
+    law.step(2e-3, &y, &mut u).unwrap();
+    // No excitation yet: confidence 0, so the released payload is held where it was.
+    assert_eq!(law.controller().payload(), 0.3);
+    let mut s = rtd::telemetry::Sample::zeroed();
+    law.fill(&mut s);
+    assert_eq!(s.payload_est, law.controller().payload_estimate());
+    assert_eq!(s.payload_conf, law.controller().payload_confidence());
+}

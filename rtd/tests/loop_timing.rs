@@ -121,6 +121,23 @@ fn after_a_stall_whole_periods_are_skipped_and_the_phase_is_kept() {
     // The controller's time jumps with the skipped periods: no late cycles are run for them.
     let s = r.tel.samples.lock().unwrap();
     assert_eq!(s[6].t_ns - s[5].t_ns, 4 * P);
+    // The backend is told of the skipped periods once, right after cycle 5's write: a simulated
+    // plant catches up, so that its time stays the controller's.
+    let log = r.log.lock().unwrap();
+    let elapsed: Vec<(usize, u64)> = log
+        .iter()
+        .enumerate()
+        .filter_map(|(i, op)| match op {
+            Op::Elapse(n) => Some((i, *n)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(elapsed.len(), 1, "{elapsed:?}");
+    let writes_before = log[..elapsed[0].0]
+        .iter()
+        .filter(|op| matches!(op, Op::Write(_)))
+        .count();
+    assert_eq!((writes_before, elapsed[0].1), (6, 3));
     assert_eq!(
         r.out.final_state,
         State::Safe,

@@ -128,6 +128,30 @@ fn fifo_and_pinning_work_where_permitted_and_bad_requests_are_invalid() {
     .unwrap();
 }
 
+#[test]
+fn keeping_off_the_loop_cpu_is_inherited_and_never_leaves_no_cpu() {
+    std::thread::spawn(|| {
+        let all = rt::cpu::current_affinity();
+        if all.len() >= 2 {
+            let loop_cpu = all[0];
+            let kept = rt::keep_off_cpu(loop_cpu).expect("other CPUs exist");
+            assert!(!kept.contains(&loop_cpu));
+            assert_eq!(kept, all[1..].to_vec());
+            // Threads spawned afterwards inherit it.
+            let child = std::thread::spawn(rt::cpu::current_affinity)
+                .join()
+                .unwrap();
+            assert_eq!(child, kept);
+        }
+        // Alone on one CPU, there is nowhere to go: unchanged.
+        rt::pin_to_cpu(all[0]).unwrap();
+        assert_eq!(rt::keep_off_cpu(all[0]), None);
+        assert_eq!(rt::cpu::current_affinity(), vec![all[0]]);
+    })
+    .join()
+    .unwrap();
+}
+
 extern "C" fn noop(_: libc::c_int) {}
 
 #[test]

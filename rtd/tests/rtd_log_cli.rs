@@ -195,6 +195,30 @@ fn numbered_columns_without_schema_and_exit_when_the_daemon_leaves() {
     assert_eq!(table.column("yc_dj2").unwrap()[49], 2.0);
 }
 
+/// While rtd-log waits (up to 1 s) for a header that never comes, three times its queue's worth
+/// of samples arrives: it keeps them and loses none.
+#[test]
+fn samples_during_the_wait_for_the_header_are_kept() {
+    let rig = RigGuard::new("logwait");
+    let (thread, mut rt) = telemetry::start(&config(&rig.0)).unwrap();
+    let mut run = spawn_logger(&rig.0, &["--until-daemon-exits", "--duration", "10"]);
+    assert!(wait_for_subscribers(&rig.0, 1));
+    let n = 3 * services::Qos::default().telemetry_buffer as u64;
+    for k in 0..n {
+        assert!(rt.push_sample(&sample(k)));
+        if k % 8 == 7 {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+    thread.shutdown().unwrap();
+    assert!(run.child.wait().unwrap().success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&run.summary).unwrap()).unwrap();
+    assert_eq!(summary["lost"], 0, "{summary}");
+    assert_eq!(summary["samples"], n, "{summary}");
+    assert_eq!(RunCsv::read(&run.csv).unwrap().len(), n as usize);
+}
+
 #[test]
 fn duration_without_daemon_leaves_a_header_and_an_empty_summary() {
     let rig = unique_rig("nolog");

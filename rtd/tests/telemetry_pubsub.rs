@@ -136,3 +136,47 @@ fn a_full_ring_refuses_and_counts_without_blocking() {
     assert_eq!(stats.samples_dropped_in_ring, 100 - accepted as u64);
     assert_eq!(stats.samples_published, accepted as u64);
 }
+
+/// `--wait-for-subscribers`: the wait times out without a subscriber, ends when one connects
+/// late, and that subscriber then receives the first sample sent after it.
+#[test]
+fn waiting_for_a_late_subscriber_gives_it_the_first_sample() {
+    use std::time::Instant;
+    let rig = RigGuard::new("waitsub");
+    let (thread, mut rt) = telemetry::start(&config(&rig.0)).unwrap();
+    let t0 = Instant::now();
+    assert_eq!(
+        thread.wait_for_subscribers(1, Duration::from_millis(200), || false),
+        0
+    );
+    assert!(t0.elapsed() >= Duration::from_millis(200));
+    // Give up at once when told to (a signal during the wait).
+    assert_eq!(
+        thread.wait_for_subscribers(1, Duration::from_secs(60), || true),
+        0
+    );
+
+    let name = rig.0.clone();
+    let late = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        let node = node();
+        let sub = subscribe(&node, &name);
+        // Keep the port until the first sample arrived.
+        assert!(wait_until(Duration::from_secs(10), || {
+            matches!(sub.receive(), Ok(Some(s)) if s.payload().seq == 0)
+        }));
+    });
+    let t1 = Instant::now();
+    assert_eq!(
+        thread.wait_for_subscribers(1, Duration::from_secs(30), || false),
+        1
+    );
+    assert!(
+        t1.elapsed() >= Duration::from_millis(250),
+        "{:?}",
+        t1.elapsed()
+    );
+    assert!(rt.push_sample(&sample(0)));
+    late.join().expect("the late subscriber received seq 0");
+    thread.shutdown().unwrap();
+}

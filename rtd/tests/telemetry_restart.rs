@@ -40,22 +40,6 @@ impl Drop for KillOnDrop {
     }
 }
 
-fn dead_node_named(name: &str) -> bool {
-    let mut found = false;
-    Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(v) = &state {
-            use iceoryx2::node::NodeView;
-            found |= v
-                .details()
-                .as_ref()
-                .is_some_and(|d| d.name().as_str() == name);
-        }
-        CallbackProgression::Continue
-    })
-    .unwrap();
-    found
-}
-
 #[test]
 fn restart_after_sigkill_needs_no_manual_cleanup() {
     let rig = RigGuard::new("restart");
@@ -101,7 +85,7 @@ fn restart_after_sigkill_needs_no_manual_cleanup() {
     // Start again in this process, as a restarted daemon would.
     let (thread, mut rt) = telemetry::start(&config(&rig.0)).expect("restart after SIGKILL");
     assert!(
-        !dead_node_named(&format!("rtd-{}", rig.0)),
+        !dead_node_named(&services::daemon_node_name(&rig.0)),
         "the dead daemon's node was removed"
     );
 

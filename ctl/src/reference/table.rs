@@ -1,5 +1,6 @@
 //! A reference table from CSV text: time, then one column per joint, linearly interpolated.
 
+use super::spec::MAX_ABS;
 use crate::error::CtlError;
 
 /// Sampled reference r_j(t_k); held constant before the first and after the last time.
@@ -17,7 +18,8 @@ fn err(line: usize, message: String) -> CtlError {
 
 impl Table {
     /// Parse CSV text. Blank lines and lines starting with `#` are skipped; a first line whose
-    /// first field is not a number is a header. Times must be finite and strictly increasing.
+    /// first field is not a number is a header. Numbers must be finite with |x| ≤ 1e6 (as in a
+    /// spec); times strictly increasing.
     pub fn parse_csv(text: &str, joints: usize) -> Result<Table, CtlError> {
         let mut times = Vec::new();
         let mut values = Vec::new();
@@ -62,10 +64,18 @@ impl Table {
                         format!("column {}: {f:?} is not a number", col + 1),
                     )
                 })?;
+                // The spec grammar's bound: beyond it, v1 − v0 and t − t0 overflow and the
+                // interpolation gives ±∞ or NaN (a `reference_spec` fuzz-check input; RELIABILITY.md).
                 if !v.is_finite() {
                     return Err(err(
                         line_no,
                         format!("column {}: {v} is not finite", col + 1),
+                    ));
+                }
+                if v.abs() > MAX_ABS {
+                    return Err(err(
+                        line_no,
+                        format!("column {}: {v} is out of range (|x| ≤ {MAX_ABS})", col + 1),
                     ));
                 }
                 if col == 0 {

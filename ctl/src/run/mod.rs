@@ -46,6 +46,7 @@
 //! ```
 
 mod error;
+mod float;
 mod generic;
 mod reader;
 mod schema;

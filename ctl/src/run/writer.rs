@@ -1,5 +1,6 @@
 //! Writing a run file row by row.
 
+use super::float::{push_f64, push_u32};
 use super::{RunError, RunSchema};
 use std::io::Write;
 
@@ -19,11 +20,13 @@ pub struct RunRow<'a> {
 }
 
 /// Writes the header on creation, then one line per [`RunRow`]. Floats use Rust's shortest
-/// round-trip formatting: deterministic and exact when read back.
+/// round-trip formatting (byte for byte what `{}` writes, produced by the faster
+/// [`super::float::push_f64`]): deterministic and exact when read back.
 pub struct RunWriter<W: Write> {
     out: W,
     schema: RunSchema,
-    line: String,
+    /// The row being formatted, reused: one `write_all` per row.
+    line: Vec<u8>,
     rows: u64,
 }
 
@@ -40,7 +43,7 @@ impl<W: Write> RunWriter<W> {
         Ok(RunWriter {
             out,
             schema,
-            line: String::with_capacity(1024),
+            line: Vec::with_capacity(1024),
             rows: 0,
         })
     }
@@ -56,7 +59,6 @@ impl<W: Write> RunWriter<W> {
 
     /// Append one row; every group must have the schema's length.
     pub fn write_row(&mut self, row: &RunRow) -> Result<(), RunError> {
-        use std::fmt::Write as _;
         let s = &self.schema;
         let groups: [(&'static str, &[f64], usize); 6] = [
             ("refs", row.refs, s.joints.len()),
@@ -66,9 +68,6 @@ impl<W: Write> RunWriter<W> {
             ("controlled outputs", row.yc, s.controlled.len()),
             ("scheduling point", row.sched, s.sched.len()),
         ];
-        self.line.clear();
-        // Writing to a String cannot fail.
-        let _ = write!(self.line, "{}", row.t);
         for (group, values, expected) in groups {
             if values.len() != expected {
                 return Err(RunError::RowShape {
@@ -77,16 +76,24 @@ impl<W: Write> RunWriter<W> {
                     expected,
                 });
             }
-            for v in values {
-                let _ = write!(self.line, ",{v}");
+        }
+        let line = &mut self.line;
+        line.clear();
+        push_f64(line, row.t);
+        for (_, values, _) in groups {
+            for &v in values {
+                line.push(b',');
+                push_f64(line, v);
             }
         }
-        let _ = writeln!(
-            self.line,
-            ",{},{},{}",
-            row.fault, row.payload_est, row.payload_conf
-        );
-        self.out.write_all(self.line.as_bytes()).map_err(io)?;
+        line.push(b',');
+        push_u32(line, row.fault);
+        line.push(b',');
+        push_f64(line, row.payload_est);
+        line.push(b',');
+        push_f64(line, row.payload_conf);
+        line.push(b'\n');
+        self.out.write_all(&self.line).map_err(io)?;
         self.rows += 1;
         Ok(())
     }

@@ -12,8 +12,10 @@
 //! ```
 //!
 //! c_p is the first half of c_c's rows (positions). The scheduling point is (θ_b1, θ_b2) from the
-//! joint-angle measurements named by `joint_angle_measurement` and the payload from
-//! [`Controller::set_payload`], each clamped to its grid.
+//! joint-angle measurements named by `joint_angle_measurement` and the payload, each clamped to
+//! its grid. The payload comes from the online estimator ([`crate::payload`]) when the artifact
+//! has one — rate-limited, held while its confidence is low — or from an operator override,
+//! [`Controller::set_payload`], until [`Controller::release_payload`] hands it back.
 //!
 //! **Anti-windup** (conditional integration, on by default): integrator component j is frozen
 //! in a sample if advancing it would push any saturated input further into saturation, i.e. if
@@ -39,9 +41,10 @@ mod telemetry;
 
 use crate::artifact::Artifact;
 use crate::error::CtlError;
+use crate::payload::PayloadEstimator;
 use crate::validate::{Dims, validate};
 pub use fault::{Fault, SliceKind, bits as fault_bits};
-use schedule::{AxisSource, Schedule, Sel, interpolate};
+use schedule::{AxisSource, FaceCache, Schedule, Sel, interpolate_cached};
 
 /// The runtime controller built from a validated artifact. All buffers are allocated in
 /// [`Controller::new`]; [`Controller::step`] allocates nothing.
@@ -54,6 +57,8 @@ pub struct Controller {
     pinvs: Vec<f64>,
     /// The controller interpolated at the current scheduling point (layout `sched.layout`).
     cur: Vec<f64>,
+    /// The inner-axis reduction behind `cur`, reused while only the outer weight moves.
+    faces: FaceCache,
     pinv_cur: Vec<f64>,
     sel: [Sel; 3],
     sel_valid: bool,
@@ -82,8 +87,10 @@ pub struct Controller {
     dr: Vec<f64>,
     xref: Vec<f64>,
     dz: Vec<f64>,
-    // Scheduling inputs and options. (An online payload estimator will feed `payload` later.)
+    // Scheduling inputs and options: the payload from the estimator, or fixed by an override.
     payload: f64,
+    payload_est: Option<PayloadEstimator>,
+    payload_fixed: Option<f64>,
     anti_windup: bool,
     initialised: bool,
     fault_word: u32,
@@ -107,18 +114,26 @@ impl Controller {
             pinvs.extend(linalg::pinv(&pt.c_m.data, d.p, d.n));
         }
         let len = sched.layout.len;
-        let payload = a
-            .axes
-            .iter()
-            .find(|ax| ax.var == crate::AxisVar::Payload)
-            .map_or(0.0, |ax| {
-                ax.grid[0].max(0.0).min(ax.grid[ax.grid.len() - 1])
-            });
+        let payload_est = a
+            .payload_estimator
+            .as_ref()
+            .map(|p| PayloadEstimator::new(p, a.ts));
+        let payload = match &payload_est {
+            Some(e) => e.scheduled(),
+            None => a
+                .axes
+                .iter()
+                .find(|ax| ax.var == crate::AxisVar::Payload)
+                .map_or(0.0, |ax| {
+                    ax.grid[0].max(0.0).min(ax.grid[ax.grid.len() - 1])
+                }),
+        };
         let mut c = Controller {
             d,
             ts: a.ts,
             pinvs,
             cur: vec![0.0; len],
+            faces: FaceCache::new(len),
             pinv_cur: vec![0.0; d.n * d.p],
             sel: [NO_SEL; 3],
             sel_valid: false,
@@ -146,6 +161,8 @@ impl Controller {
             xref: vec![0.0; d.n],
             dz: vec![0.0; d.cz],
             payload,
+            payload_est,
+            payload_fixed: None,
             anti_windup: true,
             initialised: false,
             fault_word: 0,
@@ -167,13 +184,26 @@ impl Controller {
         self.ts
     }
 
-    /// Set the payload used as scheduling variable (kg); non-finite values are refused.
+    /// Fix the payload used as scheduling variable (kg) until [`Controller::release_payload`]
+    /// (the operator override); non-finite values are refused. The estimator keeps fitting.
     pub fn set_payload(&mut self, kg: f64) -> Result<(), Fault> {
         if !kg.is_finite() {
             return Err(Fault::NonFinitePayload { value: kg });
         }
         self.payload = kg;
+        self.payload_fixed = Some(kg);
         Ok(())
+    }
+
+    /// End an override: the estimator drives the payload again, rate-limited from the fixed
+    /// value (without an estimator the payload stays where it is).
+    pub fn release_payload(&mut self) {
+        self.payload_fixed = None;
+    }
+
+    /// Whether an override fixes the payload.
+    pub fn payload_overridden(&self) -> bool {
+        self.payload_fixed.is_some()
     }
 
     /// The payload currently used for scheduling (before clamping to the grid), kg.
@@ -223,6 +253,9 @@ impl Controller {
         match self.check_inputs(y, r, u.len()) {
             Ok(()) => {}
             Err((fault, word)) => return self.refuse(fault, word, u),
+        }
+        if let Some(est) = &mut self.payload_est {
+            self.payload = est.step(y, self.payload_fixed);
         }
         self.schedule_at(y);
         if !self.initialised {
@@ -319,6 +352,12 @@ impl Controller {
         self.sel = sel;
         self.sel_valid = true;
         let len = self.sched.layout.len;
-        interpolate(&self.sched.packs, len, &sel[..k], &mut self.cur);
+        interpolate_cached(
+            &self.sched.packs,
+            len,
+            &sel[..k],
+            &mut self.faces,
+            &mut self.cur,
+        );
     }
 }

@@ -191,34 +191,29 @@ impl Schedule {
 /// and reduce exactly. The remaining 2^k corners (k ≤ 3) are combined in one pass per element
 /// with nested lerps v_lo + w·(v_hi − v_lo), the last axis innermost.
 pub fn interpolate(src: &[f64], len: usize, sel: &[Sel], out: &mut [f64]) {
-    let mut base = 0;
-    let mut eff = [(0usize, 0.0f64); 3];
-    let mut k = 0;
-    for a in sel {
-        base += a.lo;
-        if a.w != 0.0 && a.hi != a.lo && k < 3 {
-            eff[k] = (a.hi - a.lo, a.w);
-            k += 1;
-        }
-    }
+    let (base, eff, k) = effective(sel);
     let pack = |offset: usize| &src[(base + offset) * len..(base + offset + 1) * len];
     let out = &mut out[..len];
     match k {
         0 => out.copy_from_slice(pack(0)),
+        // Zipped slices of equal length: no bounds checks, and the loops vectorise (the same
+        // IEEE operations per element, so the same bits).
         1 => {
             let ((d0, w0), p0) = (eff[0], pack(0));
             let p1 = pack(d0);
-            for j in 0..len {
-                out[j] = p0[j] + w0 * (p1[j] - p0[j]);
+            for ((o, &v0), &v1) in out.iter_mut().zip(p0).zip(p1) {
+                *o = v0 + w0 * (v1 - v0);
             }
         }
         2 => {
             let ((d0, w0), (d1, w1)) = (eff[0], eff[1]);
             let (p00, p01, p10, p11) = (pack(0), pack(d1), pack(d0), pack(d0 + d1));
-            for j in 0..len {
-                let a = p00[j] + w1 * (p01[j] - p00[j]);
-                let b = p10[j] + w1 * (p11[j] - p10[j]);
-                out[j] = a + w0 * (b - a);
+            for ((((o, &v00), &v01), &v10), &v11) in
+                out.iter_mut().zip(p00).zip(p01).zip(p10).zip(p11)
+            {
+                let a = v00 + w1 * (v01 - v00);
+                let b = v10 + w1 * (v11 - v10);
+                *o = a + w0 * (b - a);
             }
         }
         _ => {
@@ -233,16 +228,119 @@ pub fn interpolate(src: &[f64], len: usize, sel: &[Sel], out: &mut [f64]) {
                 pack(d0 + d1),
                 pack(d0 + d1 + d2),
             ];
-            for j in 0..len {
-                let a = p[0][j] + w2 * (p[1][j] - p[0][j]);
-                let b = p[2][j] + w2 * (p[3][j] - p[2][j]);
-                let c = p[4][j] + w2 * (p[5][j] - p[4][j]);
-                let d = p[6][j] + w2 * (p[7][j] - p[6][j]);
+            for (j, o) in out.iter_mut().enumerate() {
+                let v = |c: usize| p[c][j];
+                let a = v(0) + w2 * (v(1) - v(0));
+                let b = v(2) + w2 * (v(3) - v(2));
+                let c = v(4) + w2 * (v(5) - v(4));
+                let d = v(6) + w2 * (v(7) - v(6));
                 let ab = a + w1 * (b - a);
                 let cd = c + w1 * (d - c);
-                out[j] = ab + w0 * (cd - ab);
+                *o = ab + w0 * (cd - ab);
             }
         }
+    }
+}
+
+/// The base point (in points) of the cell and its axes with a non-zero weight, outermost first:
+/// (offset in points of the upper neighbour, weight), and how many there are (≤ 3).
+fn effective(sel: &[Sel]) -> (usize, [(usize, f64); 3], usize) {
+    let mut base = 0;
+    let mut eff = [(0usize, 0.0f64); 3];
+    let mut k = 0;
+    for a in sel {
+        base += a.lo;
+        if a.w != 0.0 && a.hi != a.lo && k < 3 {
+            eff[k] = (a.hi - a.lo, a.w);
+            k += 1;
+        }
+    }
+    (base, eff, k)
+}
+
+/// The two faces of the current cell across its outermost effective axis, each already reduced
+/// over the inner axes (the `ab` and `cd` of [`interpolate`]), and the cell and inner weights
+/// they were reduced for.
+///
+/// With two or more effective axes, [`interpolate_cached`] reuses them while only the outermost
+/// weight changes — the shipped 2DOF schedule (θ_b2 × payload) moves θ_b2 every sample and the
+/// payload rarely — so a step costs one lerp per value instead of three (seven with three axes).
+/// The values are the same operations on the same operands as in [`interpolate`], so the same
+/// bits; on a change of cell or inner weight the faces are recomputed (the bounded worst case:
+/// [`interpolate`]'s work plus two stores per value).
+#[derive(Debug, Clone)]
+pub struct FaceCache {
+    key: Option<FaceKey>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+/// What the faces depend on: the cell base, the outer axis' offset and the inner axes (offset,
+/// weight bits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FaceKey {
+    base: usize,
+    d0: usize,
+    inner: [(usize, u64); 2],
+    k: usize,
+}
+
+impl FaceCache {
+    /// Buffers for packs of length `len` (allocates; call at construction).
+    pub fn new(len: usize) -> FaceCache {
+        FaceCache {
+            key: None,
+            lo: vec![0.0; len],
+            hi: vec![0.0; len],
+        }
+    }
+}
+
+/// [`interpolate`] with the inner-axis reduction kept in `cache` (same result, bit for bit).
+pub fn interpolate_cached(
+    src: &[f64],
+    len: usize,
+    sel: &[Sel],
+    cache: &mut FaceCache,
+    out: &mut [f64],
+) {
+    let (base, eff, k) = effective(sel);
+    if k < 2 {
+        interpolate(src, len, sel, out);
+        return;
+    }
+    let mut inner = [(0usize, 0u64); 2];
+    for (slot, &(d, w)) in inner.iter_mut().zip(&eff[1..k]) {
+        *slot = (d, w.to_bits());
+    }
+    let (d0, w0) = eff[0];
+    let key = FaceKey { base, d0, inner, k };
+    let (lo, hi) = (&mut cache.lo[..len], &mut cache.hi[..len]);
+    if cache.key != Some(key) {
+        let pack = |offset: usize| &src[(base + offset) * len..(base + offset + 1) * len];
+        for (face, o) in [(&mut *lo, 0), (&mut *hi, d0)] {
+            if k == 2 {
+                let w1 = eff[1].1;
+                let (p0, p1) = (pack(o), pack(o + eff[1].0));
+                for ((f, &v0), &v1) in face.iter_mut().zip(p0).zip(p1) {
+                    *f = v0 + w1 * (v1 - v0);
+                }
+            } else {
+                let ((d1, w1), (d2, w2)) = (eff[1], eff[2]);
+                let (p00, p01, p10, p11) = (pack(o), pack(o + d2), pack(o + d1), pack(o + d1 + d2));
+                for ((((f, &v00), &v01), &v10), &v11) in
+                    face.iter_mut().zip(p00).zip(p01).zip(p10).zip(p11)
+                {
+                    let a = v00 + w2 * (v01 - v00);
+                    let b = v10 + w2 * (v11 - v10);
+                    *f = a + w1 * (b - a);
+                }
+            }
+        }
+        cache.key = Some(key);
+    }
+    for ((o, &a), &b) in out[..len].iter_mut().zip(&*lo).zip(&*hi) {
+        *o = a + w0 * (b - a);
     }
 }
 
@@ -269,6 +367,56 @@ mod tests {
         for (x, lo, hi, w, clamped) in cases {
             let (sel, c) = s.select(0, x);
             assert_eq!((sel.lo, sel.hi, sel.w, c), (lo, hi, w, clamped), "at {x}");
+        }
+    }
+
+    /// The cached interpolation gives `interpolate`'s bits over a walk that moves the outer
+    /// weight, the inner weights, the cell, and lands on grid values (dropped axes).
+    #[test]
+    fn cached_interpolation_is_bit_identical_to_the_direct_one() {
+        let (len, dims) = (7, [3usize, 4, 3]);
+        let points: usize = dims.iter().product();
+        let src: Vec<f64> = (0..points * len)
+            .map(|i| ((i * 7919) % 1013) as f64 / 97.0 - 5.0)
+            .collect();
+        let strides = [dims[1] * dims[2], dims[2], 1];
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for axes in 1..=3 {
+            let mut cache = FaceCache::new(len);
+            let mut held = [Sel {
+                lo: 0,
+                hi: 0,
+                w: 0.0,
+            }; 3];
+            for step in 0..400 {
+                for (a, slot) in held.iter_mut().enumerate().take(axes) {
+                    // The outer axis moves every step, the inner ones now and then.
+                    if a == 0 || step % 17 == 0 || next() % 9 == 0 {
+                        let i = (next() % (dims[a] as u64 - 1)) as usize;
+                        let w = match next() % 5 {
+                            0 => 0.0,
+                            _ => (next() % 1000) as f64 / 1000.0,
+                        };
+                        *slot = Sel {
+                            lo: i * strides[a],
+                            hi: (i + 1) * strides[a],
+                            w,
+                        };
+                    }
+                }
+                let sel = &held[..axes];
+                let (mut want, mut got) = (vec![0.0; len], vec![0.0; len]);
+                interpolate(&src, len, sel, &mut want);
+                interpolate_cached(&src, len, sel, &mut cache, &mut got);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "axes {axes}, step {step}, {sel:?}");
+            }
         }
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{Controller, Fault};
 use crate::artifact::Artifact;
+use crate::payload::PayloadEstimator;
 
 impl Controller {
     /// x̂(t|t) of the latest step.
@@ -52,6 +53,25 @@ impl Controller {
     /// One bit per fault cause of the latest step ([`crate::fault_bits`]); 0 after a good step.
     pub fn fault_word(&self) -> u32 {
         self.fault_word
+    }
+
+    /// The online estimate of the payload, kg (the scheduled payload without an estimator).
+    pub fn payload_estimate(&self) -> f64 {
+        self.payload_est
+            .as_ref()
+            .map_or(self.payload, PayloadEstimator::estimate)
+    }
+
+    /// The estimate's confidence in [0, 1] (0 without an estimator).
+    pub fn payload_confidence(&self) -> f64 {
+        self.payload_est
+            .as_ref()
+            .map_or(0.0, PayloadEstimator::confidence)
+    }
+
+    /// The estimator, if the artifact has one.
+    pub fn payload_estimator(&self) -> Option<&PayloadEstimator> {
+        self.payload_est.as_ref()
     }
 
     /// Steps called so far (good or faulted).

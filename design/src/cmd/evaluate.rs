@@ -1,7 +1,7 @@
 //! `design evaluate run.csv [--goals design.toml] [--json]`: the metrics of a run and, with
 //! goals, the pass/fail table. Exit 0 when every goal is met, 1 when one fails, 2 on bad input.
 
-use crate::eval::{self, GoalRow, Goals, Metrics};
+use crate::eval::{self, GoalRow, Goals, Metrics, StepMetrics};
 use crate::run::Run;
 use clap::Args;
 use serde::Serialize;
@@ -67,20 +67,52 @@ pub fn format_metrics(path: &str, m: &Metrics) -> String {
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
     let mut s = format!("{path}: {:.3} s\n", m.duration_s);
     s += &format!(
-        "{:<14} {:>10} {:>10} {:>10} {:>10} {:>14}\n",
-        "joint", "rise [s]", "overshoot%", "peak t [s]", "settle [s]", "rms err [rad]"
+        "{:<14} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>14}\n",
+        "joint",
+        "step",
+        "at [s]",
+        "rise [s]",
+        "overshoot%",
+        "peak t [s]",
+        "settle [s]",
+        "rms err [rad]"
     );
     for j in &m.joints {
-        let st = j.step.as_ref();
-        s += &format!(
-            "{:<14} {:>10} {:>10} {:>10} {:>10} {:>14.4e}\n",
-            j.joint,
-            f(st.and_then(|s| s.rise_time)),
-            f(st.map(|s| s.overshoot_pct)),
-            f(st.and_then(|s| s.peak_time)),
-            f(st.and_then(|s| s.settling_time)),
-            j.rms_tip_error_rad
-        );
+        let row = |step: String, at: Option<f64>, st: Option<&StepMetrics>| {
+            format!(
+                "{:<14} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>14.4e}\n",
+                j.joint,
+                step,
+                f(at),
+                f(st.and_then(|s| s.rise_time)),
+                f(st.map(|s| s.overshoot_pct)),
+                f(st.and_then(|s| s.peak_time)),
+                f(st.and_then(|s| s.settling_time)),
+                j.rms_tip_error_rad
+            )
+        };
+        if j.steps.is_empty() {
+            s += &row("no step".into(), None, None);
+        }
+        for (i, st) in j.steps.iter().enumerate() {
+            s += &row(
+                format!("{}/{}", i + 1, j.steps.len()),
+                Some(st.t_step),
+                Some(st),
+            );
+        }
+        if let (Some(w), true) = (&j.worst, j.steps.len() > 1) {
+            s += &format!(
+                "{:<14} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+                j.joint,
+                "worst",
+                "",
+                f(w.rise_time),
+                f(Some(w.overshoot_pct)),
+                "",
+                f(w.settling_time)
+            );
+        }
     }
     let e = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4e}"));
     for g in &m.strains {

@@ -1,8 +1,9 @@
 //! `design example servo|flex [RIG] -o fig.png`: the two classic lab figures (see
-//! [`crate::simulate::examples`]), regenerated from the model.
+//! [`crate::simulate::examples`]), regenerated from the model; `design example payload RIG
+//! --controller ctl.bin -o fig.png`: the online payload estimate against the true payload.
 
 use crate::plot::{draw_time, time_panels};
-use crate::simulate::{ServoExample, flex_example, servo_example};
+use crate::simulate::{ServoExample, flex_example, payload_panel, servo_example};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -13,12 +14,15 @@ pub enum Which {
     Servo,
     /// Fig. 19.12: the flexible arm simulated with one and with two modes.
     Flex,
+    /// The online payload estimate against the true payload (needs --controller).
+    Payload,
 }
 
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:\n  \
     design example servo -o docs/figures/servo-friction.png\n  \
-    design example flex -o docs/figures/flex-modes.png")]
+    design example flex -o docs/figures/flex-modes.png\n  \
+    design example payload --controller ctl.bin --duration 4 -o docs/figures/payload-estimate.png")]
 pub struct ExampleArgs {
     pub which: Which,
     /// The 1DOF rig description.
@@ -37,6 +41,12 @@ pub struct ExampleArgs {
     pub stiffness: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Payload only: the controller (with its estimator) from `design synth`.
+    #[arg(long)]
+    pub controller: Option<PathBuf>,
+    /// Payload only: the true payloads, kg.
+    #[arg(long, value_delimiter = ',', default_value = "0.075,0.15,0.225")]
+    pub plant_payload: Vec<f64>,
     /// The figure (.png or .svg).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -54,6 +64,16 @@ pub fn run(args: ExampleArgs) -> ExitCode {
 
 fn example(args: &ExampleArgs) -> Result<(), Box<dyn std::error::Error>> {
     let rig = model::load_rig(&args.rig)?;
+    if let Which::Payload = args.which {
+        let path = args
+            .controller
+            .as_ref()
+            .ok_or("design example payload needs --controller ctl.bin")?;
+        let art = ctl::load(path)?;
+        let panel = payload_panel(&rig, &art, &args.plant_payload, args.duration, args.seed)?;
+        draw_time(&[panel], &args.output)?;
+        return Ok(());
+    }
     if rig.n_joints() != 1 {
         return Err(format!(
             "{}: the examples need a 1DOF rig, {} has {} joints",
@@ -80,7 +100,7 @@ fn example(args: &ExampleArgs) -> Result<(), Box<dyn std::error::Error>> {
                 vec!["friction off".to_string(), "friction on".to_string()],
             )
         }
-        Which::Flex => {
+        Which::Flex | Which::Payload => {
             ex.step = args.step.unwrap_or(0.5);
             (
                 vec![flex_example(&rig, &ex, 1)?, flex_example(&rig, &ex, 2)?],

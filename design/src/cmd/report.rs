@@ -9,7 +9,7 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  \
     design report configs/rig1dof-horizontal.toml --design configs/design-1dof.toml -o report/\n\n\
-    Writes report/report.md, report/report.html and the figures (step, bode_<input>, poles) as PNG and SVG.")]
+    Writes report/report.md, report/report.html and the figures (step, bode_<input>, poles, payload when the controller estimates it) as PNG and SVG.")]
 pub struct ReportArgs {
     /// The rig description.
     pub rig: PathBuf,

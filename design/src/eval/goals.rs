@@ -9,8 +9,10 @@
 //! peak_u_v = 9.5             # peak |u| of every input
 //! rise_time_s = 0.8          # 10–90 % rise time of every joint
 //! ```
-//! Every key is optional; each present key gives one row per channel. A metric that is undefined
-//! (never settled, no 90 % crossing) fails its goal.
+//! Every key is optional; each present key gives one row per channel. The step goals (rise time,
+//! overshoot, settling time) apply to the worst step of the run (every step must meet them). A
+//! metric that is undefined (never settled, no 90 % crossing, a reference without any step)
+//! fails its goal, and the table says why.
 
 use super::{EvalError, Metrics};
 use serde::{Deserialize, Serialize};
@@ -88,6 +90,9 @@ pub struct GoalRow {
     pub channel: String,
     /// `None`: undefined (not settled, no step, …), which fails.
     pub value: Option<f64>,
+    /// Why `value` is undefined: "no step" when the reference makes none, "undefined" otherwise;
+    /// empty when defined.
+    pub note: &'static str,
     pub bound: f64,
     pub pass: bool,
 }
@@ -95,11 +100,16 @@ pub struct GoalRow {
 /// Check every stated goal on every channel it applies to: value ≤ bound passes.
 pub fn check(metrics: &Metrics, goals: &Goals) -> Vec<GoalRow> {
     let mut rows = Vec::new();
-    let mut push = |goal: &'static str, channel: &str, value: Option<f64>, bound: f64| {
+    let mut push = |goal: &'static str, channel: &str, value: Option<f64>, stepless, bound| {
         rows.push(GoalRow {
             goal,
             channel: channel.into(),
             value,
+            note: match (value, stepless) {
+                (Some(_), _) => "",
+                (None, true) => "no step",
+                (None, false) => "undefined",
+            },
             bound,
             pass: value.is_some_and(|v| v <= bound),
         })
@@ -108,24 +118,24 @@ pub fn check(metrics: &Metrics, goals: &Goals) -> Vec<GoalRow> {
         match key {
             "rise_time_s" | "overshoot_pct" | "settling_time_s" | "rms_tip_error_rad" => {
                 for j in &metrics.joints {
-                    let s = j.step.as_ref();
+                    let s = j.worst.as_ref();
                     let v = match key {
                         "rise_time_s" => s.and_then(|s| s.rise_time),
                         "overshoot_pct" => s.map(|s| s.overshoot_pct),
                         "settling_time_s" => s.and_then(|s| s.settling_time),
                         _ => Some(j.rms_tip_error_rad),
                     };
-                    push(key, &j.joint, v, bound);
+                    push(key, &j.joint, v, s.is_none(), bound);
                 }
             }
             "residual_strain" => {
                 for s in &metrics.strains {
-                    push(key, &s.name, s.rms, bound);
+                    push(key, &s.name, s.rms, false, bound);
                 }
             }
             _ => {
                 for u in &metrics.inputs {
-                    push(key, &u.name, Some(u.peak_abs_v), bound);
+                    push(key, &u.name, Some(u.peak_abs_v), false, bound);
                 }
             }
         }
@@ -140,9 +150,7 @@ pub fn format_table(rows: &[GoalRow]) -> String {
         "goal", "channel", "value", "bound", "result"
     );
     for r in rows {
-        let value = r
-            .value
-            .map_or("undefined".to_string(), |v| format!("{v:.4e}"));
+        let value = r.value.map_or(r.note.to_string(), |v| format!("{v:.4e}"));
         s += &format!(
             "{:<18} {:<16} {:>12} {:>12.4e}  {}\n",
             r.goal,

@@ -25,4 +25,7 @@ pub use metrics::{
     tip_columns,
 };
 pub use robust::{MetricStats, format_stats, percentile, stats_of, summarize};
-pub use step::{StepMetrics, step_metrics};
+pub use step::{
+    MIN_PLATEAU, MIN_STEP_FRACTION, StepMetrics, StepSegment, WorstStep, step_metrics,
+    step_responses, step_segments, worst_step,
+};

@@ -155,29 +155,39 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
 
 /// The metrics of a run: one table per joints, strain gauges and inputs (empty ones left out).
 pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
+    let mut rows = Vec::new();
+    for j in &m.joints {
+        if j.steps.is_empty() {
+            let mut row = vec![j.joint.clone(), "no step".into()];
+            row.extend(std::iter::repeat_n("–".to_string(), 5));
+            row.push(sci(Some(j.rms_tip_error_rad)));
+            rows.push(row);
+        }
+        for (i, s) in j.steps.iter().enumerate() {
+            rows.push(vec![
+                j.joint.clone(),
+                format!("{} of {}", i + 1, j.steps.len()),
+                num(Some(s.t_step)),
+                num(s.rise_time),
+                num(Some(s.overshoot_pct)),
+                num(s.peak_time),
+                num(s.settling_time),
+                sci(Some(j.rms_tip_error_rad)),
+            ]);
+        }
+    }
     let mut out = vec![table(
         &[
             "joint",
+            "step",
+            "at [s]",
             "rise time [s]",
             "overshoot [%]",
             "peak time [s]",
             "settling time [s]",
             "RMS tip error [rad]",
         ],
-        m.joints
-            .iter()
-            .map(|j| {
-                let s = j.step.as_ref();
-                vec![
-                    j.joint.clone(),
-                    num(s.and_then(|s| s.rise_time)),
-                    num(s.map(|s| s.overshoot_pct)),
-                    num(s.and_then(|s| s.peak_time)),
-                    num(s.and_then(|s| s.settling_time)),
-                    sci(Some(j.rms_tip_error_rad)),
-                ]
-            })
-            .collect(),
+        rows,
     )];
     if !m.strains.is_empty() {
         out.push(table(
@@ -260,25 +270,49 @@ pub fn stats_block(stats: &[MetricStats]) -> Block {
     )
 }
 
-/// Stability margins of named loops (e.g. one per input and grid point).
+/// Stability margins of named loops (e.g. one per input and grid point); see
+/// [`crate::plot::margins`] for their definitions.
 pub fn margins_block(loops: &[(String, Margins)]) -> Block {
     table(
         &[
             "loop",
+            "closed loop",
             "gain crossover [rad/s]",
             "phase margin [°]",
-            "phase crossover [rad/s]",
-            "gain margin [dB]",
+            "gain margin [dB] (at rad/s)",
+            "lower gain margin [dB] (at rad/s)",
+            "disk margin α",
+            "disk: ±gain [dB], ±phase [°]",
         ],
         loops
             .iter()
             .map(|(name, m)| {
+                let at = |v: Option<f64>, w: Option<f64>| match (v, w) {
+                    (Some(v), Some(w)) => format!("{v:.2} ({w:.1})"),
+                    _ => "–".into(),
+                };
                 vec![
                     name.clone(),
+                    if m.closed_loop_stable {
+                        "stable"
+                    } else {
+                        "**UNSTABLE**"
+                    }
+                    .into(),
                     num(m.gain_crossover_rad_s),
                     num(m.phase_margin_deg),
-                    num(m.phase_crossover_rad_s),
-                    num(m.gain_margin_db),
+                    at(m.gain_margin_db, m.phase_crossover_rad_s),
+                    at(m.lower_gain_margin_db, m.lower_phase_crossover_rad_s),
+                    num(m.disk_margin),
+                    match m.disk_margin {
+                        None => "–".into(),
+                        Some(_) => format!(
+                            "{}, {}",
+                            m.disk_gain_margin_db
+                                .map_or("∞".into(), |g| format!("{g:.2}")),
+                            num(m.disk_phase_margin_deg)
+                        ),
+                    },
                 ]
             })
             .collect(),

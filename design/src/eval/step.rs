@@ -7,6 +7,11 @@
 //! - overshoot: 100·max(0, max e − 1) %, the peak refined by a parabola through three samples;
 //! - settling time: from t_s to the last exit of |e − 1| ≤ band (interpolated); `None` when the
 //!   response is still outside the band at the last sample.
+//!
+//! A run whose reference moves several times (out and back, a `seq:` of steps, a square wave) is
+//! cut into its steps by [`step_segments`] first: every constant-reference plateau that follows a
+//! change of the reference is one step response, measured from the start of that change to the
+//! end of the plateau (see [`step_responses`]).
 
 use serde::Serialize;
 
@@ -119,4 +124,131 @@ fn refine_peak(t: &[f64], e: &dyn Fn(usize) -> f64, k: usize) -> (f64, f64) {
     let d = 0.5 * (a - c) / denom; // offset in samples, |d| ≤ 1/2
     let h = 0.5 * (t[k + 1] - t[k - 1]);
     (t[k] + d * h, b - 0.25 * (a - c) * d)
+}
+
+/// One step of a reference: the samples `[start, end)` of one step response. `start` is the last
+/// sample before the reference leaves the previous plateau (0 for the first plateau of a run),
+/// `plateau` the first sample of the new constant value, `end` one past its last sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct StepSegment {
+    pub start: usize,
+    pub plateau: usize,
+    pub end: usize,
+}
+
+/// Fewest samples of constant reference that count as a plateau (a step response needs three).
+pub const MIN_PLATEAU: usize = 3;
+
+/// A step smaller than this fraction of the largest step of the run is not a step (sensor noise
+/// at the start of a `hold`, a ripple of a clamped reference).
+pub const MIN_STEP_FRACTION: f64 = 0.01;
+
+/// The first plateau of a run is a step from the initial position only when that offset is at
+/// least this fraction of the largest later change of the reference (or there is none).
+pub const START_STEP_FRACTION: f64 = 0.2;
+
+/// Cut the reference `r` into its steps. `y_start` is the response at the first sample: a run
+/// whose reference is constant from the start is one step from `y_start` to that value.
+///
+/// A plateau is a maximal run of at least [`MIN_PLATEAU`] samples over which r changes by no
+/// more than 1e-12·max(1, |r|) per sample. Every plateau after a change of the reference is a
+/// step from the previous plateau's value (the first plateau: from `y_start`) to its own; steps
+/// smaller than [`MIN_STEP_FRACTION`] of the largest (or than 1e-9·max(|r|, 1e-3)) are dropped,
+/// and so is a first plateau from sample 0 whose offset from `y_start` is below
+/// [`START_STEP_FRACTION`] of the largest later change.
+/// A reference that never rests (ramp, sine) has no step.
+pub fn step_segments(r: &[f64], y_start: f64) -> Vec<StepSegment> {
+    let n = r.len();
+    let constant = |k: usize| (r[k + 1] - r[k]).abs() <= 1e-12 * r[k].abs().max(1.0);
+    // Plateaus as [first, end) sample ranges.
+    let mut plateaus: Vec<(usize, usize)> = Vec::new();
+    let mut k = 0;
+    while k < n {
+        let mut e = k + 1;
+        while e < n && constant(e - 1) {
+            e += 1;
+        }
+        if e - k >= MIN_PLATEAU {
+            plateaus.push((k, e));
+        }
+        k = e;
+    }
+    let mut steps: Vec<(StepSegment, f64)> = Vec::new();
+    let mut before = y_start;
+    let mut prev_end = 0;
+    for &(first, end) in &plateaus {
+        let start = if first == 0 { 0 } else { prev_end.max(1) - 1 };
+        let size = (r[first] - before).abs();
+        if size.is_finite() {
+            steps.push((
+                StepSegment {
+                    start,
+                    plateau: first,
+                    end,
+                },
+                size,
+            ));
+        }
+        before = r[first];
+        prev_end = end;
+    }
+    let scale = r.iter().fold(1e-3_f64, |m, v| m.max(v.abs()));
+    let largest = steps.iter().fold(0.0_f64, |m, s| m.max(s.1));
+    let min = (MIN_STEP_FRACTION * largest).max(1e-9 * scale);
+    // The first plateau of a run whose reference changes later is a step only if it is a
+    // real one; a smaller offset between the arm at rest and the reference (a vertical arm's
+    // static sag under a `hold`) is the start-up transient.
+    let largest_change = steps
+        .iter()
+        .filter(|s| s.0.start > 0 || s.0.plateau > 0)
+        .fold(0.0_f64, |m, s| m.max(s.1));
+    steps
+        .into_iter()
+        .filter(|s| s.1 > min)
+        .filter(|s| s.0.plateau > 0 || s.1 >= START_STEP_FRACTION * largest_change)
+        .map(|s| s.0)
+        .collect()
+}
+
+/// The metrics of every step of `y` following `r` (see [`step_segments`]), in time order; empty
+/// when the reference makes no step.
+pub fn step_responses(t: &[f64], r: &[f64], y: &[f64], band: f64) -> Vec<StepMetrics> {
+    let n = t.len().min(r.len()).min(y.len());
+    if n < MIN_PLATEAU {
+        return Vec::new();
+    }
+    step_segments(&r[..n], y[0])
+        .into_iter()
+        .filter_map(|s| {
+            let seg = s.start..s.end;
+            step_metrics(&t[seg.clone()], &r[seg.clone()], &y[seg], band)
+        })
+        .collect()
+}
+
+/// The worst of several step responses, metric by metric (the largest rise time, overshoot and
+/// settling time; a metric undefined in any step is undefined here).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WorstStep {
+    /// Number of steps it summarises (≥ 1).
+    pub steps: usize,
+    pub rise_time: Option<f64>,
+    pub overshoot_pct: f64,
+    pub settling_time: Option<f64>,
+}
+
+/// The worst of `steps`; `None` when there is no step.
+pub fn worst_step(steps: &[StepMetrics]) -> Option<WorstStep> {
+    let worst = |f: &dyn Fn(&StepMetrics) -> Option<f64>| {
+        steps
+            .iter()
+            .map(f)
+            .try_fold(f64::NEG_INFINITY, |m, v| v.map(|v| m.max(v)))
+    };
+    (!steps.is_empty()).then(|| WorstStep {
+        steps: steps.len(),
+        rise_time: worst(&|s| s.rise_time),
+        overshoot_pct: steps.iter().fold(0.0, |m, s| m.max(s.overshoot_pct)),
+        settling_time: worst(&|s| s.settling_time),
+    })
 }

@@ -1,7 +1,8 @@
 //! The Bode plot of a discrete loop, with its gain and phase margins marked.
 
 use super::axes::{draw_line, padded, ticks};
-use super::freq::{BodeData, Margins};
+use super::freq::BodeData;
+use super::margins::Margins;
 use super::render::{Figure, de, render};
 use super::style;
 use super::{PlotError, PlotSummary};
@@ -43,10 +44,19 @@ impl Figure for BodeFigure<'_> {
             (Some(pm), Some(w)) => format!("PM = {pm:.1}° at {w:.3} rad/s"),
             _ => "PM: no gain crossover".into(),
         };
-        let gm_text = match (m.gain_margin_db, m.phase_crossover_rad_s) {
+        let mut gm_text = match (m.gain_margin_db, m.phase_crossover_rad_s) {
             (Some(gm), Some(w)) => format!("GM = {gm:.1} dB at {w:.3} rad/s"),
             _ => "GM: no phase crossover".into(),
         };
+        if let Some(low) = m.lower_gain_margin_db {
+            gm_text += &format!(", lower {low:.1} dB");
+        }
+        if let Some(a) = m.disk_margin {
+            gm_text += &format!(", disk α = {a:.2}");
+        }
+        if !m.closed_loop_stable {
+            gm_text += " (closed loop UNSTABLE)";
+        }
         let mut series = 0;
         for (k, area) in areas.iter().enumerate() {
             let (caption, ylab, lo, hi) = if k == 0 {
@@ -112,9 +122,11 @@ impl Figure for BodeFigure<'_> {
                     .map_err(de)?;
             }
             if let (1, Some(w), Some(pm)) = (k, m.gain_crossover_rad_s, m.phase_margin_deg) {
+                // From the −180° + 360°·j line nearest the (unwrapped) curve to the curve.
+                let at = phase_at(d, w);
                 chart
                     .draw_series(LineSeries::new(
-                        vec![(w, -180.0), (w, -180.0 + pm)],
+                        vec![(w, at - pm), (w, at)],
                         style::colour(1).stroke_width(4),
                     ))
                     .map_err(de)?;
@@ -122,6 +134,21 @@ impl Figure for BodeFigure<'_> {
         }
         Ok(PlotSummary { series, panels: 2 })
     }
+}
+
+/// The unwrapped phase at ω, interpolated linearly in log ω.
+fn phase_at(d: &BodeData, w: f64) -> f64 {
+    let k = d
+        .omega
+        .partition_point(|&o| o < w)
+        .clamp(1, d.omega.len() - 1);
+    let (w0, w1) = (d.omega[k - 1].ln(), d.omega[k].ln());
+    let f = if w1 > w0 {
+        ((w.ln() - w0) / (w1 - w0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    d.phase_deg[k - 1] + f * (d.phase_deg[k] - d.phase_deg[k - 1])
 }
 
 /// Draw magnitude and phase of `data` with the margins marked: a vertical line at the gain

@@ -2,8 +2,10 @@
 //!
 //! - [`time`]: time responses of one or several runs overlaid, one colour per run and one line
 //!   pattern per signal, so that a simulation and an experiment compare directly;
-//! - [`freq`] and [`bode`]: the frequency response of a discrete loop L(e^{jωT}), its gain and
-//!   phase margins, and the Bode plot that marks them;
+//! - [`lqg`]: the LQG loop of a grid point broken at a plant input (full controller);
+//! - [`freq`], [`margins`] and [`bode`]: the frequency response of a discrete loop L(e^{jωT}),
+//!   its gain, phase and disk margins (Nyquist-based, see [`margins`]), and the Bode plot that
+//!   marks them;
 //! - [`poles`]: the pole map in the z-plane (open and closed loop, over a schedule).
 //!
 //! Text needs a font: DejaVu Sans (Debian package `fonts-dejavu-core`) or the TrueType file named
@@ -13,13 +15,17 @@ mod axes;
 pub mod bode;
 pub mod font;
 pub mod freq;
+pub mod lqg;
+pub mod margins;
 pub mod poles;
 mod render;
 pub mod style;
 pub mod time;
 
 pub use bode::draw_bode;
-pub use freq::{BodeData, DiscreteLoop, Margins, bode_data, log_grid, lqg_loop, margins};
+pub use freq::{BodeData, DiscreteLoop, bode_data, log_grid, wrap_deg};
+pub use lqg::{artifact_loop, disturbance_states, lqg_loop};
+pub use margins::{Margins, closed_loop_stable, margins};
 pub use poles::{PoleSet, draw_pole_map, poles, schedule_pole_sets};
 pub use render::Format;
 pub use time::{Group, Panel, Select, Trace, draw_time, parse_signals, time_panels};

@@ -1,6 +1,6 @@
 //! The pole map: eigenvalues in the z-plane with the unit circle, open and closed loop.
 
-use super::freq::lqg_loop;
+use super::lqg::{artifact_loop, disturbance_states};
 use super::render::{Figure, de, render};
 use super::style;
 use super::{PlotError, PlotSummary};
@@ -22,31 +22,49 @@ pub struct PoleSet {
     pub closed: bool,
 }
 
-/// The open-loop poles (of `a_d`) and the closed-loop poles (plant, estimator, state feedback
-/// and integral action, see [`lqg_loop`]) at every grid point of a schedule, as two sets.
+/// The poles of a schedule at every grid point, as up to three sets:
+/// - open loop: the plant, the eigenvalues of `a_d` without the controller's input-disturbance
+///   states (see [`disturbance_states`]);
+/// - the disturbance model: the eigenvalues of the `d_*` block (z = 1, a random walk), shown
+///   apart because they are states of the estimator, uncontrollable from the input — not plant
+///   poles (absent when the design has no disturbance model);
+/// - closed loop: plant, estimator (with its disturbance states), state feedback and integral
+///   action, see [`super::lqg::lqg_loop`].
 pub fn schedule_pole_sets(artifact: &ctl::Artifact) -> Result<Vec<PoleSet>, PlotError> {
+    let n_d = disturbance_states(artifact);
     let mut open = Vec::new();
+    let mut dist = Vec::new();
     let mut closed = Vec::new();
-    for p in &artifact.points {
+    for (k, p) in artifact.points.iter().enumerate() {
         let a = DMatrix::from_row_slice(p.a_d.rows, p.a_d.cols, &p.a_d.data);
-        open.extend(poles(&a));
+        let np = a.nrows().saturating_sub(n_d);
+        open.extend(poles(&a.view((0, 0), (np, np)).into_owned()));
+        if n_d > 0 {
+            dist.extend(poles(&a.view((np, np), (n_d, n_d)).into_owned()));
+        }
         // Closing the broken input too gives the full closed loop: A_cl = A_L − b c (L = −c…b).
-        let l = lqg_loop(p, artifact.ts, 0)?;
+        let l = artifact_loop(artifact, k, 0)?;
         closed.extend(poles(&(&l.a - &l.b * &l.c)));
     }
     let n = artifact.points.len();
-    Ok(vec![
-        PoleSet {
-            label: format!("open loop ({n} grid points)"),
-            poles: open,
+    let mut sets = vec![PoleSet {
+        label: format!("open loop, plant ({n} grid points)"),
+        poles: open,
+        closed: false,
+    }];
+    if n_d > 0 {
+        sets.push(PoleSet {
+            label: format!("disturbance model d_* (estimator, {n_d} states)"),
+            poles: dist,
             closed: false,
-        },
-        PoleSet {
-            label: format!("closed loop ({n} grid points)"),
-            poles: closed,
-            closed: true,
-        },
-    ])
+        });
+    }
+    sets.push(PoleSet {
+        label: format!("closed loop ({n} grid points)"),
+        poles: closed,
+        closed: true,
+    });
+    Ok(sets)
 }
 
 struct PoleFigure<'a> {

@@ -9,7 +9,7 @@ use crate::eval::report::{
 };
 use crate::eval::{Goals, check, evaluate};
 use crate::plot::{
-    bode_data, draw_bode, draw_pole_map, draw_time, log_grid, lqg_loop, margins,
+    artifact_loop, bode_data, draw_bode, draw_pole_map, draw_time, log_grid, margins,
     schedule_pole_sets, time_panels,
 };
 use crate::robust::{Perturbation, RobustSpec, robustness};
@@ -260,7 +260,7 @@ pub fn report(
     let omega = log_grid(art.ts, 400);
     let mut loops = Vec::new();
     for i in 0..art.inputs.len() {
-        let l = lqg_loop(&art.points[nominal], art.ts, i)?;
+        let l = artifact_loop(art, nominal, i)?;
         let b = bode_data(&l, &omega);
         let m = margins(&l, &b);
         let name = art.inputs[i].name.clone();
@@ -292,6 +292,28 @@ pub fn report(
     doc.push(goals_block(&rows));
     for b in metrics_blocks(&metrics) {
         doc.push(b);
+    }
+
+    // Online payload estimation.
+    if let (Some(e), Some(lo_hi)) = (
+        &art.payload_estimator,
+        art.axes.iter().find(|a| a.var == ctl::AxisVar::Payload),
+    ) {
+        doc.push(Block::Heading(2, "Online payload estimation".into()));
+        let max = lo_hi.grid[lo_hi.grid.len() - 1];
+        let truths: Vec<f64> = [0.3, 0.6, 0.9].iter().map(|f| f * max).collect();
+        let panel = crate::simulate::payload_panel(&rig, art, &truths, spec.duration, spec.seed)?;
+        let fig = both("payload", &|p| {
+            Ok(draw_time(std::slice::from_ref(&panel), p).map(|_| ())?)
+        })?;
+        doc.push(Block::Figure {
+            path: fig,
+            caption: format!(
+                "Payload estimate (first bending mode's frequency by least squares, docs/payload.md) against the true payload \
+                 0.3, 0.6 and 0.9 × {max} kg, unknown to the controller, which starts from {} kg; a 0.5 rad step at 0.5 s.",
+                e.start
+            ),
+        });
     }
 
     // Robustness.

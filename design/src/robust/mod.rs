@@ -6,8 +6,9 @@
 //! Trial i draws, from its own generator seeded by (seed, i) so that results do not depend on
 //! the number of threads:
 //!
-//! * payload ~ U[lo, hi] of the artifact's payload axis (the controller keeps scheduling on the
-//!   rig's nominal payload: the true payload is unknown to it);
+//! * payload ~ U[lo, hi] of the artifact's payload axis, unknown to the controller: its online
+//!   estimator starts from the rig's nominal payload and drives the schedule (with
+//!   `fixed_payload`, or without an estimator in the artifact, the schedule stays at the nominal);
 //! * beam EI and beam mass (density) each × U[1 − p, 1 + p], per link;
 //! * motor torque constant (and back-EMF, the same physical constant) and tacho-loop amplifier
 //!   gain each × U[1 − p, 1 + p], per joint;
@@ -38,6 +39,8 @@ pub struct Perturbation {
     pub dq0: f64,
     /// Start the estimator off (at x0) instead of bumpless.
     pub estimator_off: bool,
+    /// Keep the schedule at the nominal payload (the online payload estimator overridden).
+    pub fixed_payload: bool,
 }
 
 impl Default for Perturbation {
@@ -49,6 +52,7 @@ impl Default for Perturbation {
             q0: 2e-3,
             dq0: 2e-2,
             estimator_off: true,
+            fixed_payload: false,
         }
     }
 }
@@ -69,6 +73,8 @@ pub struct Trial {
     pub initial_offset: Vec<f64>,
     /// OR of the fault words (0: none).
     pub faults: u32,
+    /// The payload estimate at the end of the trial, kg.
+    pub payload_est: f64,
     pub metrics: Metrics,
 }
 
@@ -150,6 +156,7 @@ pub fn draw(rig: &Rig, art: &Artifact, p: &Perturbation, seed: u64, index: usize
         friction,
         initial_offset,
         faults: 0,
+        payload_est: f64::NAN,
         metrics: Metrics {
             duration_s: 0.0,
             joints: vec![],
@@ -179,7 +186,9 @@ pub fn robustness(rig: &Rig, art: &Artifact, spec: &RobustSpec) -> Result<Study,
             let (plant, mut trial) = draw(rig, art, &spec.perturbation, spec.seed, i);
             let mut s = SimSpec::new(spec.duration, spec.seed.wrapping_add(i as u64));
             s.plant_payload = Some(trial.payload);
-            s.controller_payload = Some(rig.payload);
+            if spec.perturbation.fixed_payload || art.payload_estimator.is_none() {
+                s.controller_payload = Some(rig.payload);
+            }
             s.initial_offset = Some(trial.initial_offset.clone());
             if spec.perturbation.estimator_off {
                 s.estimator_start = Some(x0.clone());
@@ -187,6 +196,10 @@ pub fn robustness(rig: &Rig, art: &Artifact, spec: &RobustSpec) -> Result<Study,
             let reference = Reference::parse(&spec.reference, &ctx)?;
             let (run, summary) = simulate_to_run(&plant, art, reference, &s)?;
             trial.faults = summary.faults;
+            trial.payload_est = run
+                .column("payload_est")
+                .and_then(|c| c.last().copied())
+                .unwrap_or(f64::NAN);
             trial.metrics = evaluate(&run).map_err(|e| SimError::Mismatch {
                 rig: rig.name.clone(),
                 what: format!("trial {i}: {e}"),

@@ -13,9 +13,11 @@ use std::io::Write;
 
 mod examples;
 mod linear;
+mod payload_example;
 
 pub use examples::{ServoExample, flex_example, servo_example};
 pub use linear::{LinearSim, simulate_linear};
+pub use payload_example::payload_panel;
 
 /// What can go wrong before or while simulating.
 #[derive(Debug, thiserror::Error)]
@@ -56,8 +58,12 @@ pub struct SimSpec {
     /// Added to the initial plant state (after `initial`): imperfect initial conditions, e.g.
     /// an initial deflection and velocity of the modes.
     pub initial_offset: Option<Vec<f64>>,
-    /// The payload the controller schedules on, kg (None: the first grid value).
+    /// Fix the payload the controller schedules on, kg (an operator override from the start;
+    /// None: the online estimator drives it, from the rig's nominal payload — or, without an
+    /// estimator in the artifact, the first grid value).
     pub controller_payload: Option<f64>,
+    /// Change the true payload on the simulated rig at a time: (t in s, kg).
+    pub plant_payload_change: Option<(f64, f64)>,
     /// Start the estimator at this prediction x̂(0|−1), integrator at 0, instead of the bumpless
     /// fit to the first measurement (an estimator started off).
     pub estimator_start: Option<Vec<f64>>,
@@ -77,6 +83,7 @@ impl SimSpec {
             initial: None,
             initial_offset: None,
             controller_payload: None,
+            plant_payload_change: None,
             estimator_start: None,
             anti_windup: true,
         }
@@ -146,6 +153,15 @@ pub fn simulate<W: Write>(
         }
         sim.set_payload(m);
     }
+    if let Some((at, m)) = spec.plant_payload_change
+        && !(m.is_finite() && m >= 0.0 && at.is_finite())
+    {
+        return Err(SimError::Option {
+            what: "plant payload change",
+            value: m,
+            expected: "a mass ≥ 0 kg at a finite time",
+        });
+    }
     if let Some(x) = &spec.initial {
         sim.set_initial(x);
     }
@@ -194,6 +210,12 @@ pub fn simulate<W: Write>(
                 sim.set_disturbance(&[]);
             }
         }
+        if let Some((at, kg)) = spec.plant_payload_change
+            && t >= at
+            && (t - ts) < at
+        {
+            sim.set_payload(kg);
+        }
         sim.read(&mut y);
         sim.tip_angles(&mut tip);
         summary.true_tip.push(tip.clone());
@@ -229,8 +251,8 @@ pub fn simulate<W: Write>(
             yc: c.controlled(),
             sched: c.scheduling_point(),
             fault: summary.faults,
-            payload_est: c.payload(),
-            payload_conf: 0.0,
+            payload_est: c.payload_estimate(),
+            payload_conf: c.payload_confidence(),
         })?;
         sim.write(&u, ts);
     }

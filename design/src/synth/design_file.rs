@@ -51,6 +51,7 @@ struct RawDesign {
     weights: RawWeights,
     noise: Option<RawNoise>,
     estimator: Option<RawEstimator>,
+    payload_estimation: Option<super::payload::RawPayloadEstimation>,
     schedule: Option<RawSchedule>,
     limits: Option<RawLimits>,
     /// Read by `design evaluate`; not interpreted here.
@@ -178,6 +179,8 @@ pub struct Design {
     pub disturbance_model: bool,
     /// Random-walk intensity of each input disturbance, V² per sample.
     pub q_d: PerItem,
+    /// The online payload estimator (`[payload_estimation]`, [`super::payload`]).
+    pub payload_estimation: super::payload::EstimationSettings,
     /// Schedule axes; `None` takes the rig's default.
     pub axes: Option<Vec<Axis>>,
     pub limits: LimitSpec,
@@ -201,6 +204,8 @@ pub const DEFAULT_TS: f64 = 1e-3;
 pub const DEFAULT_Q_W: f64 = 1.0;
 /// Default random-walk intensity of an input disturbance, V² per sample.
 pub const DEFAULT_Q_D: f64 = 1.0e-6;
+/// Most points `min`/`max`/`points` may ask of one schedule axis (each is an LQG synthesis).
+pub const MAX_AXIS_POINTS: usize = 1000;
 
 impl Design {
     /// Reads and validates a design file.
@@ -301,6 +306,7 @@ impl Design {
             |v| v > 0.0,
             "finite intensities > 0, V² per sample",
         )?;
+        let payload_estimation = raw.payload_estimation.unwrap_or_default().validate(path)?;
         let axes = match raw.schedule {
             None => None,
             Some(s) => Some(parse_axes(s.axes, path)?),
@@ -322,6 +328,7 @@ impl Design {
             r_v,
             disturbance_model,
             q_d,
+            payload_estimation,
             axes,
             limits,
         })
@@ -393,12 +400,18 @@ fn parse_axes(raw: Vec<RawAxis>, path: &str) -> Result<Vec<Axis>, SynthError> {
         let grid = match (a.grid, a.min, a.max, a.points) {
             (Some(g), None, None, None) => g,
             (None, Some(lo), Some(hi), Some(n)) => {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi && n >= 2) {
+                // The bound on points keeps `points = 1e15` from allocating the grid before
+                // anything else is checked (a `design_config` fuzz-check input; RELIABILITY.md).
+                if !(lo.is_finite()
+                    && hi.is_finite()
+                    && lo < hi
+                    && (2..=MAX_AXIS_POINTS).contains(&n))
+                {
                     return Err(SynthError::field(
                         path,
                         field.clone(),
                         format!("min = {lo}, max = {hi}, points = {n}"),
-                        "finite min < max and points ≥ 2",
+                        format!("finite min < max and 2 ≤ points ≤ {MAX_AXIS_POINTS}"),
                     ));
                 }
                 (0..n)

@@ -18,6 +18,7 @@
 
 pub mod design_file;
 mod error;
+pub mod payload;
 pub mod point;
 pub mod rig;
 pub mod schedule;

@@ -272,7 +272,18 @@ pub fn synth_rig(rig_path: &Path, design: &Design) -> Result<Synthesis, SynthErr
     let ts = design.ts;
     let r_v = sensor_variances(&rig);
     let axes_for_plant = axes.clone();
-    synthesize(design, meta, axes, limits, Some(r_v), |at| {
+    let estimator = super::payload::payload_estimation(
+        &rig,
+        &design.payload_estimation,
+        &axes,
+        ts,
+        &limits.rate_max,
+    )?;
+    let mut s = synthesize(design, meta, axes, limits, Some(r_v), |at| {
         rig_plant(&rig, &axes_for_plant, at, ts)
-    })
+    })?;
+    s.artifact.payload_estimator = estimator;
+    ctl::validate(&s.artifact)
+        .map_err(|e| SynthError::Ctl(format!("the payload estimator does not validate: {e}")))?;
+    Ok(s)
 }

@@ -109,5 +109,6 @@ pub fn to_artifact(meta: &Meta, design: &Design, s: &Schedule, limits: Limits) -
         points,
         limits,
         worst_rho: s.certificate.worst_rho,
+        payload_estimator: None,
     }
 }

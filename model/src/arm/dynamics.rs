@@ -3,7 +3,7 @@
 //! Allocation-free after [`Workspace::new`].
 
 use super::ArmModel;
-use super::point::{Frame, eval_point};
+use super::point::{Frame, eval_point_inline};
 use crate::linalg::cholesky_solve_in_place;
 
 /// A derivative x, u, dist ↦ ẋ with the contract of [`ArmModel::deriv`].
@@ -87,7 +87,9 @@ struct LinkSums {
 impl ArmModel {
     /// The sums of link `j` at (q, q̇) with a point mass `tip` at its tip; writes M_ψψ q into `mq` and
     /// B_c into `bc`.
-    fn link_sums(
+    ///
+    /// `Q` is the link's number of modes when known at compile time (0: read it from the basis).
+    fn link_sums<const Q: usize>(
         &self,
         j: usize,
         tip: f64,
@@ -98,29 +100,35 @@ impl ArmModel {
     ) -> LinkSums {
         let l = &self.links[j];
         let li = &self.inertia.links[j];
-        let n = l.basis.n();
+        let n = if Q == 0 { l.basis.n() } else { Q };
+        // Every slice cut to its length up front: the loops below carry no bounds checks.
         let q = &z[l.offset..l.offset + n];
         let qd = &zd[l.offset..l.offset + n];
+        let (psi, sv) = (&l.tip_psi[..n], &li.s[..n]);
         let (mut wl, mut wdl, mut sq, mut sqd) = (0.0, 0.0, 0.0, 0.0);
         for k in 0..n {
-            wl += l.tip_psi[k] * q[k];
-            wdl += l.tip_psi[k] * qd[k];
-            sq += li.s[k] * q[k];
-            sqd += li.s[k] * qd[k];
+            wl += psi[k] * q[k];
+            wdl += psi[k] * qd[k];
+            sq += sv[k] * q[k];
+            sqd += sv[k] * qd[k];
         }
         let (mut qmq, mut qmqd) = (0.0, 0.0);
-        for a in 0..n {
-            let row = &li.mpp[a * n..(a + 1) * n];
-            let mut v = tip * wl * l.tip_psi[a];
-            for b in 0..n {
-                v += row[b] * q[b];
+        let twl = tip * wl;
+        for ((a, row), mqa) in li.mpp[..n * n]
+            .chunks_exact(n)
+            .enumerate()
+            .zip(&mut mq[..n])
+        {
+            let mut v = twl * psi[a];
+            for (r, qb) in row.iter().zip(q) {
+                v += r * qb;
             }
-            mq[a] = v;
+            *mqa = v;
             qmq += q[a] * v;
             qmqd += qd[a] * v;
         }
-        for (r, out) in bc.iter_mut().enumerate() {
-            *out = li.bc[r] + tip * li.bc_tip[r];
+        for ((out, b), bt) in bc.iter_mut().zip(&li.bc).zip(&li.bc_tip) {
+            *out = b + tip * bt;
         }
         LinkSums {
             mt: li.mass + tip,
@@ -136,7 +144,28 @@ impl ArmModel {
     /// ∂V_g/∂z at (z, ż), in the floating-frame form of `inertia`. Returns the gravity potential
     /// V_g = Σ m g p_y.
     pub(crate) fn assemble(&self, z: &[f64], zd: &[f64], ws: &mut Workspace) -> f64 {
-        let n = self.ndof;
+        // The shipped modal arms get a copy compiled for their sizes (ndof N, Q modes per link):
+        // with constant trip counts the short loops unroll and lose their bounds checks. The
+        // operations and their order are the generic ones, so the results are the same bits.
+        let modes = |q: usize| self.links.iter().all(|l| l.basis.n() == q);
+        match (self.links.len(), self.ndof) {
+            (1, 3) if modes(2) => self.assemble_n::<3, 2>(z, zd, ws),
+            (1, 4) if modes(3) => self.assemble_n::<4, 3>(z, zd, ws),
+            (2, 6) if modes(2) => self.assemble_n::<6, 2>(z, zd, ws),
+            (2, 8) if modes(3) => self.assemble_n::<8, 3>(z, zd, ws),
+            _ => self.assemble_n::<0, 0>(z, zd, ws),
+        }
+    }
+
+    /// [`ArmModel::assemble`] for `N` generalised coordinates and `Q` modes on every link (both
+    /// checked by the caller), or for any sizes with `N = Q = 0`.
+    fn assemble_n<const N: usize, const Q: usize>(
+        &self,
+        z: &[f64],
+        zd: &[f64],
+        ws: &mut Workspace,
+    ) -> f64 {
+        let n = if N == 0 { self.ndof } else { N };
         let g = self.gravity;
         let p = self.payload;
         let Workspace {
@@ -164,23 +193,23 @@ impl ArmModel {
             }
             *m_const_payload = p;
         }
-        m.copy_from_slice(m_const);
+        m[..n * n].copy_from_slice(&m_const[..n * n]);
         let last = self.links.len() - 1;
 
         // Link 1: fixed origin, J_α = e_1.
         let l1 = &self.links[0];
         let tip1 = if last == 0 { p } else { 0.0 };
-        let s1 = self.link_sums(0, tip1, z, zd, mq, bc);
+        let s1 = self.link_sums::<Q>(0, tip1, z, zd, mq, bc);
         let (s, c) = z[0].sin_cos();
         let ad = zd[0];
         m[0] += s1.qmq;
-        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs[..n].fill(0.0);
         rhs[0] -= 2.0 * ad * s1.qmqd;
-        let n1 = l1.basis.n();
+        let n1 = if Q == 0 { l1.basis.n() } else { Q };
         for (r, mk) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(&mq[..n1]) {
             *r += ad * ad * mk;
         }
-        for (gr, b) in grav.iter_mut().zip(bc.iter()) {
+        for (gr, b) in grav[..n].iter_mut().zip(&bc[..n]) {
             *gr = g * c * b;
         }
         grav[0] -= g * s * s1.sq;
@@ -190,17 +219,28 @@ impl ArmModel {
         }
 
         // Link 2: origin at link 1's tip, α = θ_b1 + w_1'(L_1) + θ_b2.
+        // Slices cut to n and n1 so that the inlined kinematics see constant lengths.
         let f1 = Frame {
             o: [0.0; 2],
-            jo: [zero, zero],
+            jo: [&zero[..n], &zero[..n]],
             ao: [0.0; 2],
             cs: [c, s],
             alpha_dot: ad,
-            j_alpha: ja1,
+            j_alpha: &ja1[..n],
         };
         let (o, ao) = {
             let [a, b] = jo2;
-            eval_point(&f1, l1.length, &l1.tip_psi, l1.offset, z, zd, a, b)
+            let psi = &l1.tip_psi[..n1];
+            eval_point_inline(
+                &f1,
+                l1.length,
+                psi,
+                l1.offset,
+                z,
+                zd,
+                &mut a[..n],
+                &mut b[..n],
+            )
         };
         let l2 = &self.links[1];
         let ja = &self.inertia.links[1].j_alpha[..n];
@@ -209,7 +249,7 @@ impl ArmModel {
             alpha += j * q;
             ad += j * qd;
         }
-        let s2 = self.link_sums(1, p, z, zd, mq, bc);
+        let s2 = self.link_sums::<Q>(1, p, z, zd, mq, bc);
         let (s, c) = alpha.sin_cos();
         let (jox, joy) = (&jo2[0][..n], &jo2[1][..n]);
         let [jb0, jb1] = jb;
@@ -234,20 +274,23 @@ impl ArmModel {
             v[r] = hq * ja[r] - s2.sq * jb0[r];
             w1[r] = hm * jb1[r] + bc[r];
         }
-        for (r, row) in m.chunks_exact_mut(n).enumerate() {
+        for (r, row) in m[..n * n].chunks_exact_mut(n).enumerate() {
             let (b0r, b1r, jar) = (jb0[r], jb1[r], ja[r]);
             let (w0r, vr, w1r) = (w0[r], v[r], w1[r]);
             let k = r + 1;
-            for ((((((out, b0c), w0c), jac), vc), b1c), w1c) in row[..k]
-                .iter_mut()
-                .zip(&jb0[..k])
-                .zip(&w0[..k])
-                .zip(&ja[..k])
-                .zip(&v[..k])
-                .zip(&jb1[..k])
-                .zip(&w1[..k])
-            {
-                *out += b0r * w0c + w0r * b0c + jar * vc + vr * jac + b1r * w1c + w1r * b1c;
+            // Equal-length slices: the indexed loop has no bounds checks.
+            let (row, b0, w0, ja, v, b1, w1) = (
+                &mut row[..k],
+                &jb0[..k],
+                &w0[..k],
+                &ja[..k],
+                &v[..k],
+                &jb1[..k],
+                &w1[..k],
+            );
+            for c in 0..k {
+                row[c] +=
+                    b0r * w0[c] + w0r * b0[c] + jar * v[c] + vr * ja[c] + b1r * w1[c] + w1r * b1[c];
             }
         }
         // Σ m Jᵀ a_p with Σmv and a_O in the link frame.
@@ -258,16 +301,17 @@ impl ArmModel {
         let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd;
         let (ao0, ao1) = (s2.mt * ao[0], s2.mt * ao[1]);
         let (gm, gs, gc) = (g * s2.mt, g * s * s2.sq, g * c);
+        let (rhs_n, grav_n) = (&mut rhs[..n], &mut grav[..n]);
         for r in 0..n {
-            rhs[r] -= jox[r] * ao0
+            rhs_n[r] -= jox[r] * ao0
                 + joy[r] * ao1
                 + jb0[r] * mv0
                 + jb1[r] * mv1
                 + ka * ja[r]
                 + ab1 * bc[r];
-            grav[r] += gm * joy[r] - gs * ja[r] + gc * bc[r];
+            grav_n[r] += gm * joy[r] - gs * ja[r] + gc * bc[r];
         }
-        let n2 = l2.basis.n();
+        let n2 = if Q == 0 { l2.basis.n() } else { Q };
         for (r, mk) in rhs[l2.offset..l2.offset + n2].iter_mut().zip(&mq[..n2]) {
             *r += ad * ad * mk;
         }
@@ -289,10 +333,17 @@ impl ArmModel {
         // K and D are block diagonal, one block per link.
         for l in &self.links {
             let span = l.offset..l.offset + l.basis.n();
+            let (zs, zds) = (&z[span.clone()], &zd[span.clone()]);
             for r in span.clone() {
+                let cols = r * n + span.start..r * n + span.end;
                 let mut s = 0.0;
-                for c in span.clone() {
-                    s += self.k[r * n + c] * z[c] + self.d[r * n + c] * zd[c];
+                for (((k, d), zc), zdc) in self.k[cols.clone()]
+                    .iter()
+                    .zip(&self.d[cols])
+                    .zip(zs)
+                    .zip(zds)
+                {
+                    s += k * zc + d * zdc;
                 }
                 rhs[r] -= s;
             }

@@ -27,6 +27,22 @@ pub(crate) fn eval_point(
     jx: &mut [f64],
     jy: &mut [f64],
 ) -> ([f64; 2], [f64; 2]) {
+    eval_point_inline(f, xi, psi, off, z, zd, jx, jy)
+}
+
+/// [`eval_point`], always inlined: the fast assembly calls it with slices of constant length.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn eval_point_inline(
+    f: &Frame,
+    xi: f64,
+    psi: &[f64],
+    off: usize,
+    z: &[f64],
+    zd: &[f64],
+    jx: &mut [f64],
+    jy: &mut [f64],
+) -> ([f64; 2], [f64; 2]) {
     let mut w = 0.0;
     let mut wd = 0.0;
     for (k, p) in psi.iter().enumerate() {
@@ -36,9 +52,11 @@ pub(crate) fn eval_point(
     let [c, s] = f.cs;
     let rx = c * xi - s * w;
     let ry = s * xi + c * w;
-    for i in 0..jx.len() {
-        jx[i] = f.jo[0][i] - ry * f.j_alpha[i];
-        jy[i] = f.jo[1][i] + rx * f.j_alpha[i];
+    let n = jx.len();
+    let (jy, jo0, jo1, ja) = (&mut jy[..n], &f.jo[0][..n], &f.jo[1][..n], &f.j_alpha[..n]);
+    for i in 0..n {
+        jx[i] = jo0[i] - ry * ja[i];
+        jy[i] = jo1[i] + rx * ja[i];
     }
     for (k, p) in psi.iter().enumerate() {
         jx[off + k] -= s * p;

@@ -7,7 +7,8 @@
 //! 4. `mlockall(MCL_CURRENT | MCL_FUTURE)`,
 //! 5. prefault the heap (here) and the loop thread's stack (there),
 //! 6. hold `/dev/cpu_dma_latency` at 0,
-//! 7. pin the loop thread (`--cpu`, else the first isolated CPU),
+//! 7. pin the loop thread (`--cpu`, else the first isolated CPU) and move the threads started
+//!    after it (publisher, supervisor, iceoryx2's) to the other CPUs,
 //! 8. `SCHED_FIFO` on the loop thread only,
 //! 9. clean up dead iceoryx2 nodes and create the services,
 //! 10. arm.
@@ -47,6 +48,9 @@ pub struct DaemonOptions {
     pub plant: Plant,
     pub reference: String,
     pub seed: u64,
+    /// The true payload on the simulated rig, kg, unknown to the controller (`--plant-payload`;
+    /// None: the rig's nominal). Ignored for a real rig.
+    pub plant_payload: Option<f64>,
     pub rt: RtOptions,
 }
 
@@ -64,8 +68,14 @@ pub struct RtOptions {
     pub telemetry_rig: Option<String>,
     /// Stay armed until a start command (default: start at once).
     pub wait_for_start: bool,
+    /// Before running, wait for this many telemetry subscribers (a logger started beside the
+    /// daemon then records the run from its first sample), at most `subscriber_timeout`.
+    pub wait_for_subscribers: usize,
+    pub subscriber_timeout: std::time::Duration,
     /// When overruns fault the controller.
     pub overrun: crate::looping::OverrunPolicy,
+    /// Fault on a measurement frozen bit-identical for this many samples (0: off).
+    pub stuck_samples: u32,
 }
 
 impl Default for RtOptions {
@@ -79,7 +89,10 @@ impl Default for RtOptions {
             stats_json: None,
             telemetry_rig: None,
             wait_for_start: false,
+            wait_for_subscribers: 0,
+            subscriber_timeout: std::time::Duration::from_secs(10),
             overrun: crate::looping::OverrunPolicy::default(),
+            stuck_samples: 0,
         }
     }
 }
@@ -180,15 +193,19 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     // 2. The backend.
     match &opts.plant {
         Plant::Sim(path) => {
-            let b =
+            let mut b =
                 crate::io::sim::SimBackend::open(path, opts.seed, art.ts).map_err(|source| {
                     DaemonError::Rig {
                         path: path.clone(),
                         source,
                     }
                 })?;
+            let mut detail = format!("simulated rig {} (seed {})", path.display(), opts.seed);
+            if let Some(kg) = opts.plant_payload {
+                b.rig_mut().set_payload(kg);
+                detail.push_str(&format!(", true payload {kg} kg"));
+            }
             let safe: Arc<dyn SafeOutput> = b.safe_handle();
-            let detail = format!("simulated rig {} (seed {})", path.display(), opts.seed);
             run_with(&art, law, b, Some(safe), detail, steps, &rt_opts, ())
         }
         Plant::Comedi { dev, rig } => open_comedi(&art, law, dev, rig, steps, &rt_opts),

@@ -146,6 +146,7 @@ where
     cfg.max_cycles = opts.duration.map(|d| cfg.cycles_for(d));
     cfg.autostart = !opts.wait_for_start;
     cfg.overrun = opts.overrun;
+    cfg.stuck_samples = opts.stuck_samples;
     let cpu = opts.cpu.or_else(|| rt::isolated_cpus().first().copied());
     cfg.cpu = if opts.fast { None } else { cpu };
     cfg.priority = if opts.fast { None } else { Some(opts.priority) };
@@ -251,8 +252,13 @@ where
         }
     };
     match (setup.pin, cfg.cpu) {
-        (Some(r), Some(c)) => rt_step(&mut steps, Step::PinCpu, r.map(|_| format!("CPU {c}")))
-            .map_err(|e| abort(&th, e))?,
+        (Some(r), Some(c)) => {
+            let pinned = r.map(|_| match rt::keep_off_cpu(c) {
+                Some(rest) => format!("CPU {c}; the other threads on CPUs {rest:?}"),
+                None => format!("CPU {c} (shared with the other threads: no other CPU)"),
+            });
+            rt_step(&mut steps, Step::PinCpu, pinned).map_err(|e| abort(&th, e))?
+        }
         _ if opts.fast => push(&mut steps, StepReport::skipped(Step::PinCpu, "--fast")),
         _ => push(
             &mut steps,
@@ -317,6 +323,21 @@ where
         }
         None => None,
     };
+    let waited = match (&tel_thread, opts.wait_for_subscribers) {
+        (Some(t), n) if n > 0 => {
+            let seen = t.wait_for_subscribers(n, opts.subscriber_timeout, || {
+                crate::signals::received().is_some()
+            });
+            if seen < n {
+                tracing::warn!(
+                    "{seen} of {n} telemetry subscribers after {:?}: running anyway; the late ones miss the first samples",
+                    opts.subscriber_timeout
+                );
+            }
+            format!("; {seen} of {n} telemetry subscribers connected")
+        }
+        _ => String::new(),
+    };
     let sup_cfg = SupervisorConfig::for_period(Duration::from_nanos(period_ns));
     let stall_timeout = sup_cfg.stall_timeout;
     let reporter = Box::new(DaemonReporter {
@@ -333,7 +354,10 @@ where
         &mut steps,
         StepReport::ok(
             Step::Arm,
-            format!("supervisor stall timeout {} ms", stall_timeout.as_millis()),
+            format!(
+                "supervisor stall timeout {} ms{waited}",
+                stall_timeout.as_millis()
+            ),
         ),
     );
     let _ = th.orders.send(Order::Run(port));

@@ -37,4 +37,13 @@ pub trait Backend: Send {
     /// Drives every actuator to its safe output (0 V). Called on every exit path; must be
     /// idempotent and must try every channel even if one fails.
     fn write_safe(&mut self) -> Result<(), IoFault>;
+    /// `periods` whole periods went by without a cycle (an overrun; the loop skips them). A real
+    /// rig moved on by itself under the held output; the simulated one advances its plant as far
+    /// (at most [`MAX_ELAPSED_PERIODS`], which bounds the work), so that the plant's time keeps
+    /// step with the controller's.
+    fn elapse(&mut self, _periods: u64) {}
 }
+
+/// The most periods [`Backend::elapse`] catches up at once: a stall longer than this (100 ms at
+/// 1 kHz, the supervisor's stall timeout) leaves a simulated plant behind the clock.
+pub const MAX_ELAPSED_PERIODS: u64 = 100;

@@ -15,6 +15,8 @@ pub struct SimBackend {
     rig: SimRig,
     dt: f64,
     zeros: Vec<f64>,
+    /// The output the DAC holds (the last one written).
+    held: Vec<f64>,
     forced: Arc<SimSafe>,
 }
 
@@ -44,6 +46,7 @@ impl SimBackend {
             rig,
             dt: period_s,
             zeros: vec![0.0; n],
+            held: vec![0.0; n],
             forced: Arc::new(SimSafe::default()),
         }
     }
@@ -97,16 +100,63 @@ impl Backend for SimBackend {
             return Err(IoFault::Write);
         }
         if self.forced.is_forced() {
-            self.rig.write(&self.zeros, self.dt);
+            self.held.copy_from_slice(&self.zeros);
         } else {
-            self.rig.write(u, self.dt);
+            self.held.copy_from_slice(u);
         }
+        self.rig.write(&self.held, self.dt);
         Ok(())
     }
 
     fn write_safe(&mut self) -> Result<(), IoFault> {
         // dt = 0: set the DAC to 0 V without advancing the plant.
+        self.held.fill(0.0);
         self.rig.write(&self.zeros, 0.0);
         Ok(())
+    }
+
+    fn elapse(&mut self, periods: u64) {
+        if self.forced.is_forced() {
+            self.held.fill(0.0);
+        }
+        let n = periods.min(super::MAX_ELAPSED_PERIODS);
+        self.rig.write(&self.held, self.dt * n as f64);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rig() -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/rig1dof-horizontal.toml")
+    }
+
+    /// Skipped periods advance the plant under the held output, as the real rig would move on:
+    /// after a write and 3 skipped periods it is where 4 writes of the same output take it.
+    #[test]
+    fn elapsed_periods_advance_the_plant_under_the_held_output() {
+        let dt = 1e-3;
+        let mut a = SimBackend::open(&rig(), 3, dt).unwrap();
+        let mut b = SimBackend::open(&rig(), 3, dt).unwrap();
+        a.write(&[2.0]).unwrap();
+        a.elapse(3);
+        for _ in 0..4 {
+            b.write(&[2.0]).unwrap();
+        }
+        assert!((a.rig().time() - 4.0 * dt).abs() < 1e-15);
+        let (xa, xb) = (a.rig().state(), b.rig().state());
+        let scale = xb.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 1e-6, "the motor moved");
+        for (p, q) in xa.iter().zip(xb) {
+            assert!((p - q).abs() <= 1e-9 * scale, "{xa:?} vs {xb:?}");
+        }
+        // Capped: a long stall catches up MAX_ELAPSED_PERIODS at most.
+        a.elapse(10_000);
+        let expected = (4 + super::super::MAX_ELAPSED_PERIODS) as f64 * dt;
+        assert!((a.rig().time() - expected).abs() < 1e-12);
+        // After the safe output, the plant coasts at 0 V.
+        a.write_safe().unwrap();
+        assert!(a.held.iter().all(|&v| v == 0.0));
     }
 }

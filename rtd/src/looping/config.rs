@@ -30,6 +30,9 @@ pub struct LoopConfig {
     pub overrun_event_interval_ns: u64,
     /// Most commands taken per cycle (bounds the cycle's work).
     pub commands_per_cycle: u32,
+    /// Fault when a measurement reads bit-identical this many samples in a row (0: off; see
+    /// [`super::StuckDetector`]).
+    pub stuck_samples: u32,
 }
 
 impl LoopConfig {
@@ -44,6 +47,7 @@ impl LoopConfig {
             autostart: true,
             overrun_event_interval_ns: super::clock::NS_PER_S,
             commands_per_cycle: 4,
+            stuck_samples: 0,
         }
     }
 

@@ -10,7 +10,6 @@ use ctl::{Controller, Fault, Reference, Runner};
 #[derive(Debug, Clone)]
 pub struct CtlLaw {
     runner: Runner,
-    nominal_payload: f64,
     last_fault: Option<Fault>,
 }
 
@@ -19,7 +18,6 @@ impl CtlLaw {
     pub fn new(a: &ctl::Artifact, reference: Reference) -> Result<Self, ctl::CtlError> {
         let runner = Runner::new(a, reference)?;
         Ok(CtlLaw {
-            nominal_payload: runner.controller().payload(),
             runner,
             last_fault: None,
         })
@@ -60,11 +58,11 @@ impl Law for CtlLaw {
                 .controller_mut()
                 .set_payload(c.args[0])
                 .map_err(|_| "payload override: not finite"),
-            Some(CommandKind::PayloadRelease) => self
-                .runner
-                .controller_mut()
-                .set_payload(self.nominal_payload)
-                .map_err(|_| "payload release failed"),
+            Some(CommandKind::PayloadRelease) => {
+                // Back to the online estimator (rate-limited from the fixed value).
+                self.runner.controller_mut().release_payload();
+                Ok(())
+            }
             _ => Err("not a controller command"),
         }
     }
@@ -86,8 +84,8 @@ impl Law for CtlLaw {
         let ns = sp.len().min(MAX_S);
         s.n_s = ns as u8;
         s.sched[..ns].copy_from_slice(&sp[..ns]);
-        s.payload_est = ctl.payload();
-        s.payload_conf = 0.0;
+        s.payload_est = ctl.payload_estimate();
+        s.payload_conf = ctl.payload_confidence();
     }
 
     fn fault_reason(&self, e: &mut Event) {

@@ -27,6 +27,7 @@ pub mod ports;
 pub mod run;
 pub mod shared;
 pub mod stats;
+pub mod stuck;
 
 pub use clock::{
     Clock, Monotonic, NS_PER_S, monotonic_ns, next_deadline, retry_eintr, sleep_until_once,
@@ -38,3 +39,4 @@ pub use ports::{Law, NullTelemetry, Observer, SafeOutput, TelemetryPort};
 pub use run::{Outcome, RtLoop};
 pub use shared::Shared;
 pub use stats::{BIN_NS, BINS, HistSnapshot, Histogram, LoopStats, Percentiles, StatsJson};
+pub use stuck::StuckDetector;

@@ -12,6 +12,7 @@ use super::config::{LoopConfig, Pacing};
 use super::overrun::{OverrunTracker, Trip};
 use super::ports::{Law, Observer, TelemetryPort};
 use super::shared::Shared;
+use super::stuck::StuckDetector;
 use crate::io::{Backend, IoFault};
 use crate::state::{State, StopReason, fault};
 use crate::telemetry::{Command, CommandKind, Event, EventKind, MAX_U, MAX_Y, Sample};
@@ -39,6 +40,7 @@ pub struct RtLoop {
     u: Vec<f64>,
     sample: Sample,
     tracker: OverrunTracker,
+    stuck: StuckDetector,
     seq: u64,
     /// Controller time of the next cycle, ns since the first deadline (the final sample's time).
     next_t_ns: u64,
@@ -55,12 +57,14 @@ impl RtLoop {
     /// Allocates everything for `n_y` measurements and `n_u` outputs.
     pub fn new(cfg: LoopConfig, n_y: usize, n_u: usize) -> Self {
         let tracker = OverrunTracker::new(cfg.overrun);
+        let stuck = StuckDetector::new(cfg.stuck_samples, n_y);
         RtLoop {
             cfg,
             y: vec![0.0; n_y],
             u: vec![0.0; n_u],
             sample: Sample::zeroed(),
             tracker,
+            stuck,
             seq: 0,
             next_t_ns: 0,
             state: State::Idle,
@@ -190,6 +194,7 @@ impl RtLoop {
         let mut deadline = first;
         let mut last_overrun_event = 0u64;
         let mut overruns_unreported = 0u64;
+        let mut skipped_unreported = 0u64;
         loop {
             if realtime && let Err(errno) = clock.sleep_until(deadline) {
                 let mut e = Event::new(EventKind::Fault, State::Fault, fault::CLOCK, self.seq, "");
@@ -204,6 +209,15 @@ impl RtLoop {
             };
             if let Err(f) = io.read(&mut self.y) {
                 return Exit::Fault(fault::io(f), io_event(f, self.seq, "read"));
+            }
+            if let Some(k) = self.stuck.check(&self.y) {
+                let mut e = Event::new(EventKind::Fault, State::Fault, fault::STUCK, self.seq, "");
+                e.set_reason_fmt(format_args!(
+                    "measurement {k} stuck at {} for {} samples",
+                    self.y[k],
+                    self.stuck.limit()
+                ));
+                return Exit::Fault(fault::STUCK, e);
             }
             for _ in 0..self.cfg.commands_per_cycle {
                 match tel.poll_command() {
@@ -256,19 +270,23 @@ impl RtLoop {
             deadline = next;
             let overran = skipped > 0;
             if overran {
+                // The rig moved on meanwhile; a simulated one is told to (bounded work).
+                io.elapse(skipped);
                 shared.stats.record_overrun(skipped);
                 overruns_unreported += 1;
+                skipped_unreported += skipped;
             }
             if overruns_unreported > 0
                 && done - last_overrun_event >= self.cfg.overrun_event_interval_ns
             {
                 let mut e = Event::new(EventKind::Overrun, self.state, 0, self.seq, "");
                 e.set_reason_fmt(format_args!(
-                    "{overruns_unreported} overrun(s), {skipped} period(s) skipped"
+                    "{overruns_unreported} overrun(s), {skipped_unreported} period(s) skipped"
                 ));
                 tel.push_event(e);
                 last_overrun_event = done;
                 overruns_unreported = 0;
+                skipped_unreported = 0;
             }
             if let Some(trip) = self.tracker.record(done, overran) {
                 let mut e =

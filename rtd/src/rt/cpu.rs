@@ -57,6 +57,30 @@ pub fn pin_to_cpu(cpu: usize) -> Result<(), SetupError> {
     }
 }
 
+/// Moves the calling thread off `cpu`, onto the rest of the CPUs it may run on, so that the
+/// threads it spawns afterwards (telemetry publisher, supervisor, statistics, iceoryx2's own)
+/// inherit an affinity that leaves the loop's CPU to the loop: a non-RT thread inside a
+/// non-preemptible kernel section on that CPU delays the loop's wake-up on a non-PREEMPT_RT
+/// kernel. Returns the CPUs kept, or `None` (affinity unchanged) when `cpu` is the only one.
+pub fn keep_off_cpu(cpu: usize) -> Option<Vec<usize>> {
+    let rest: Vec<usize> = current_affinity()
+        .into_iter()
+        .filter(|&c| c != cpu)
+        .collect();
+    if rest.is_empty() {
+        return None;
+    }
+    // SAFETY: as in pin_to_cpu; every CPU in `rest` came from sched_getaffinity, so in bounds.
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for &c in &rest {
+            libc::CPU_SET(c, &mut set);
+        }
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    (rc == 0).then_some(rest)
+}
+
 /// The CPUs the calling thread may run on.
 pub fn current_affinity() -> Vec<usize> {
     // SAFETY: as in pin_to_cpu; sched_getaffinity fills the set we own.

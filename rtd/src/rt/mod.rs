@@ -11,10 +11,13 @@
 pub mod check;
 pub mod cpu;
 pub mod memory;
+pub mod privilege;
 pub mod sched;
 pub mod usage;
 
-pub use cpu::{CpuDmaLatency, hold_cpu_dma_latency, isolated_cpus, parse_cpu_list, pin_to_cpu};
+pub use cpu::{
+    CpuDmaLatency, hold_cpu_dma_latency, isolated_cpus, keep_off_cpu, parse_cpu_list, pin_to_cpu,
+};
 pub use memory::{lock_memory, prefault_heap, prefault_stack, tune_malloc};
 pub use sched::{set_fifo, set_normal};
 pub use usage::{ThreadUsage, gettid, thread_usage};

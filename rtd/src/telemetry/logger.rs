@@ -112,13 +112,23 @@ pub struct LogSummary {
     pub named_columns: bool,
     pub latency_ns: Percentiles,
     pub compute_ns: Percentiles,
+    /// Wake-up latencies in 1-2-5 bins ([`super::bins`]).
+    pub latency_histogram: Vec<super::bins::Bin>,
 }
 
 impl LogSummary {
     /// A few human-readable lines.
     pub fn text(&self) -> String {
         let seq = |s: Option<u64>| s.map_or("-".to_string(), |v| v.to_string());
-        format!(
+        // A logger started (or restarted) while the daemon runs sees the run from its first
+        // sample on: say what it missed before it.
+        let joined = match self.first_seq {
+            Some(f) if f > 0 => {
+                format!("\njoined mid-run: seq 0..{} ({f} samples) not seen", f - 1)
+            }
+            _ => String::new(),
+        };
+        let text = format!(
             "rig {}: {} samples, {} lost (seq {}..{}), {} rows, {} malformed\n\
              wake-up latency ns: p50 {} p99 {} p99.9 {} max {}\n\
              compute time ns:    p50 {} p99 {} p99.9 {} max {}",
@@ -137,7 +147,8 @@ impl LogSummary {
             self.compute_ns.p99,
             self.compute_ns.p999,
             self.compute_ns.max,
-        )
+        );
+        text + &joined
     }
 }
 
@@ -277,6 +288,7 @@ impl Recorder {
             }
         }
         self.summary.latency_ns = Percentiles::of(&mut self.latency);
+        self.summary.latency_histogram = super::bins::histogram(&self.latency);
         self.summary.compute_ns = Percentiles::of(&mut self.compute);
         Ok(self.summary)
     }
@@ -331,11 +343,21 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
     rec.summary.rig = rig.clone();
     let subscriber = services::telemetry_subscriber(&factory, &rig)?;
 
+    // Samples that arrive while the header is awaited: kept, and written once it is known, so
+    // that the subscriber's queue cannot overflow meanwhile (at 10 kHz it holds 0.1 s).
+    let mut pending: Vec<Sample> = Vec::new();
+    let keep = |pending: &mut Vec<Sample>| {
+        while let Ok(Some(s)) = subscriber.receive() {
+            pending.push(*s.payload());
+        }
+    };
+
     // The controller's column names, if the daemon publishes them. The daemon creates its
     // services one after the other: wait a little for this one to appear too.
     let until = Instant::now() + opts.schema_wait;
     let mut schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
     while schema_service.is_none() && Instant::now() < until && !done(stop) {
+        keep(&mut pending);
         std::thread::sleep(opts.poll_period);
         schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
     }
@@ -361,11 +383,17 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
                 rec.schema = Some(schema);
                 break;
             }
+            keep(&mut pending);
             std::thread::sleep(opts.poll_period);
         }
     }
+    for s in &pending {
+        rec.record(s)?;
+    }
+    drop(pending);
 
-    let mut seen_publisher = false;
+    // A sample received is a publisher seen, even one gone before this loop began.
+    let mut seen_publisher = rec.summary.samples > 0;
     loop {
         let finished = done(stop);
         loop {

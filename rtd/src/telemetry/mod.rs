@@ -23,6 +23,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod bins;
 pub mod layout;
 pub mod logger;
 pub mod publisher;

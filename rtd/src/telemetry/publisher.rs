@@ -16,9 +16,10 @@ use super::{TelemetryConfig, TelemetryError};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// Counts of one publisher thread's life, returned by [`TelemetryThread::shutdown`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -57,6 +58,7 @@ pub struct TelemetryThread {
     handle: JoinHandle<Result<PublisherStats, TelemetryError>>,
     side: mpsc::Sender<Event>,
     cleanup: services::CleanupReport,
+    subscribers: Arc<AtomicUsize>,
 }
 
 impl TelemetryThread {
@@ -76,6 +78,25 @@ impl TelemetryThread {
     pub fn cleanup_report(&self) -> services::CleanupReport {
         self.cleanup
     }
+
+    /// Waits until `n` subscribers are connected to `telemetry`, `timeout` has passed or
+    /// `give_up` says so; returns the number connected. A subscriber counted here receives
+    /// every sample sent afterwards: iceoryx2's `send` connects new subscribers first.
+    pub fn wait_for_subscribers(
+        &self,
+        n: usize,
+        timeout: Duration,
+        give_up: impl Fn() -> bool,
+    ) -> usize {
+        let until = Instant::now() + timeout;
+        loop {
+            let seen = self.subscribers.load(Ordering::Acquire);
+            if seen >= n || Instant::now() >= until || give_up() {
+                return seen;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
 }
 
 pub(super) fn spawn(
@@ -93,6 +114,8 @@ pub(super) fn spawn(
     let (ready_tx, ready_rx) = mpsc::channel();
     let (side_tx, side_rx) = mpsc::channel();
     let thread_stop = stop.clone();
+    let subscribers = Arc::new(AtomicUsize::new(0));
+    let thread_subscribers = subscribers.clone();
     let handle = std::thread::Builder::new()
         .name(format!("telemetry-{}", cfg.rig))
         .spawn(move || {
@@ -119,6 +142,7 @@ pub(super) fn spawn(
                 last_seq: 0,
                 last_state: LoopState::Idle,
                 last_fault: 0,
+                subscribers: thread_subscribers,
             };
             w.run(&mut ports, &thread_stop);
             Ok(w.stats)
@@ -130,6 +154,7 @@ pub(super) fn spawn(
             handle,
             side: side_tx,
             cleanup,
+            subscribers,
         }),
         Ok(Err(e)) => {
             let _ = handle.join();
@@ -141,7 +166,7 @@ pub(super) fn spawn(
 
 struct Ports {
     _node: Node<ipc::Service>,
-    _services: services::RigServices,
+    services: services::RigServices,
     telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, Sample, ()>,
     events: iceoryx2::port::publisher::Publisher<ipc::Service, Event, ()>,
     commands: iceoryx2::port::subscriber::Subscriber<ipc::Service, Command, ()>,
@@ -150,7 +175,7 @@ struct Ports {
 
 impl Ports {
     fn create(cfg: &TelemetryConfig) -> Result<Ports, TelemetryError> {
-        let name = format!("rtd-{}", cfg.rig);
+        let name = services::daemon_node_name(&cfg.rig);
         let node_err = |e: &dyn std::fmt::Debug| TelemetryError::NodeCreate {
             name: name.clone(),
             what: format!("{e:?}"),
@@ -204,7 +229,7 @@ impl Ports {
         };
         Ok(Ports {
             _node: node,
-            _services: svc,
+            services: svc,
             telemetry,
             events,
             commands,
@@ -223,6 +248,8 @@ struct Worker {
     last_seq: u64,
     last_state: LoopState,
     last_fault: u32,
+    /// Subscribers connected to `telemetry`, as last seen.
+    subscribers: Arc<AtomicUsize>,
 }
 
 impl Worker {
@@ -240,6 +267,12 @@ impl Worker {
     }
 
     fn drain(&mut self, p: &mut Ports) {
+        let connected = p
+            .services
+            .telemetry
+            .dynamic_config()
+            .number_of_subscribers();
+        self.subscribers.store(connected, Ordering::Release);
         while let Some(s) = self.sample_rx.pop() {
             self.last_seq = s.seq;
             self.last_state = LoopState::from_code(s.state).unwrap_or(LoopState::Fault);

@@ -220,6 +220,10 @@ pub struct CleanupReport {
 
 /// Removes the shared memory, service entries and port connections that dead nodes left
 /// behind, so a crashed daemon restarts without manual clean-up. Run before creating services.
+///
+/// iceoryx2 makes the same scan whenever any process creates or drops a node (its default
+/// `cleanup-dead-nodes-on-creation`), so another process may have removed them first: the
+/// report then counts nothing, and that is not an error.
 pub fn cleanup_dead_nodes() -> Result<CleanupReport, TelemetryError> {
     let mut report = CleanupReport::default();
     Node::<ipc::Service>::list(Config::global_config(), |state| {
@@ -237,6 +241,11 @@ pub fn cleanup_dead_nodes() -> Result<CleanupReport, TelemetryError> {
     })
     .map_err(|e| TelemetryError::Cleanup(format!("{e:?}")))?;
     Ok(report)
+}
+
+/// The name of the daemon's iceoryx2 node for `rig`.
+pub fn daemon_node_name(rig: &str) -> String {
+    format!("rtd-{rig}")
 }
 
 /// Removes every service of `rig` by force (tests' clean-up guards).

@@ -18,6 +18,8 @@ pub enum Op {
     WriteSafe,
     /// The supervisor's independent safe path.
     ForcedSafe,
+    /// `Backend::elapse(periods)`: periods skipped after an overrun.
+    Elapse(u64),
 }
 
 pub type Log = Arc<Mutex<Vec<Op>>>;
@@ -172,6 +174,9 @@ impl Backend for Plant {
     fn write_safe(&mut self) -> Result<(), IoFault> {
         self.log.lock().unwrap().push(Op::WriteSafe);
         Ok(())
+    }
+    fn elapse(&mut self, periods: u64) {
+        self.log.lock().unwrap().push(Op::Elapse(periods));
     }
 }
 

@@ -2,6 +2,7 @@
 //! the rig's iceoryx2 services even when the test fails.
 #![allow(dead_code)]
 
+use iceoryx2::prelude::*;
 use rtd::telemetry::{CommandLimits, Sample, TelemetryConfig, services};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
@@ -89,4 +90,21 @@ pub fn wait_until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
         std::thread::sleep(Duration::from_millis(1));
     }
     f()
+}
+
+/// Whether a dead node (its process gone, its resources left behind) of this name exists.
+pub fn dead_node_named(name: &str) -> bool {
+    let mut found = false;
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(v) = &state {
+            use iceoryx2::node::NodeView;
+            found |= v
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name);
+        }
+        CallbackProgression::Continue
+    })
+    .unwrap();
+    found
 }

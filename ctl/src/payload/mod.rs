@@ -1,0 +1,348 @@
+//! Online payload estimation: the frequency of the arm's lowest bending mode, fitted by recursive
+//! least squares, mapped to a mass (method and choice: `docs/payload.md`).
+//!
+//! The joints' motion, measured by the tachos, drives the links' bending. Given that motion the
+//! bending obeys the *held-joint* modes of the arm (its mass and stiffness without the joint
+//! rows): M_qq·q̈ + K_qq·q = −M_qθ·θ̈ (+ small convective terms), whatever the controller does.
+//! With the lowest of these modes dominant in the fitted gauge's strain s,
+//!
+//! ```text
+//! s̈ + a1·ṡ + a0·s = Σ_j b_j·θ̈_j + Σ_k d_k·s̈_k + c          a0 = ω₁²(θ_b2, m_p)
+//! ```
+//!
+//! where c absorbs a static strain and s_k are optional further gauges (none in the designs).
+//! Every signal passes through the same state-variable filter F = λ⁴/(s+λ)⁴, which yields F·s,
+//! F·ṡ, F·s̈, F·θ̈_j and F·s̈_k without differentiating noise; the equation holds for the filtered
+//! signals, so φ = [−F·s, −F·ṡ, 1, F·θ̈_j…, F·s̈_k…], z = F·s̈ is a linear regression for
+//! θ = [a0, a1, c, b_j…, d_k…], solved by [`rls::Rls`] with forgetting. The mass follows from a0
+//! through the table ω₁²(θ_b2, m_p) that `design synth` computes from the rig's linearisation
+//! (1DOF: one row; 2DOF: the row at the measured elbow angle, interpolated). With a θ_b2 axis the
+//! regressor of a0 is scaled by the table's shape g(θ_b2) = ω₁²(θ_b2, m₀)/ω₁²(0, m₀) at the start
+//! payload m₀, so that the fitted parameter stays constant while the elbow moves.
+//!
+//! The memory (forgetting) counts excited samples only: a payload change is forgotten within
+//! that much motion, and a long rest forgets nothing.
+//!
+//! The fit advances only while the filtered strain oscillates above `excitation_min`: at rest, or
+//! while nothing excites the mode, θ and P are frozen, so the estimate cannot drift. Its confidence
+//! is 1/(1 + (σ/σ_ok)²), σ the standard deviation of the mass from P and the fit's error variance.
+//! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, and only
+//! while the confidence is at least `conf_min`; an operator override fixes it instead.
+//!
+//! Per sample: 1 + (drive count) filter steps (4×4), one RLS update of ≤ 8 parameters and one
+//! table row (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond
+//! the table's fixed size.
+
+mod check;
+pub mod rls;
+pub mod svf;
+
+pub use check::check;
+
+use crate::artifact::PayloadEstimation;
+use rls::{MAX_PARAMS, Rls};
+use svf::{ORDER, Svf};
+
+/// Most drive regressors (joint rates and base strains together).
+pub const MAX_DRIVES: usize = MAX_PARAMS - 3;
+/// Most payloads, and most θ_b2 rows, of the ω² table.
+pub const MAX_TABLE: usize = 64;
+
+/// Assumed structural damping ratio of the first guess of a1.
+const ZETA0: f64 = 0.01;
+
+/// The running estimator and the payload governor of one controller.
+#[derive(Debug, Clone)]
+pub struct PayloadEstimator {
+    strain: usize,
+    /// Drive channels: joint rates (first derivative used), then base strains (second).
+    drives: [usize; MAX_DRIVES],
+    nd: usize,
+    nr: usize,
+    svf: Svf,
+    strain_ref: f64,
+    rate_ref: f64,
+    omega2_ref: f64,
+    table_omega2: Vec<f64>,
+    table_payload: Vec<f64>,
+    table_theta: Vec<f64>,
+    theta_measurement: usize,
+    /// The table's row at the latest θ_b2 (first `table_payload.len()` entries).
+    row: [f64; MAX_TABLE],
+    /// ω²(θ_b2, m) of the start payload m at θ_b2 = 0: the elbow-angle shape g(θ_b2) of the
+    /// stiffness term is ω²(θ_b2, m)/this (1 without a θ_b2 axis).
+    shape_payload: f64,
+    shape_norm: f64,
+    forgetting: f64,
+    excitation_min: f64,
+    sigma_ok: f64,
+    conf_min: f64,
+    step_max: f64,
+    xs: [f64; ORDER],
+    xr: [[f64; ORDER]; MAX_DRIVES],
+    started: bool,
+    rls: Rls,
+    theta0: [f64; MAX_PARAMS],
+    estimate: f64,
+    confidence: f64,
+    excited: bool,
+    /// The payload handed to the schedule.
+    scheduled: f64,
+}
+
+impl PayloadEstimator {
+    /// Build from validated parameters at sampling period `ts` (allocates; not on the RT path).
+    pub fn new(p: &PayloadEstimation, ts: f64) -> PayloadEstimator {
+        let nr = p.rates.len().min(MAX_DRIVES);
+        let nd = (nr + p.base_strains.len()).min(MAX_DRIVES);
+        let mut drives = [0; MAX_DRIVES];
+        drives[..nr].copy_from_slice(&p.rates[..nr]);
+        drives[nr..nd].copy_from_slice(&p.base_strains[..nd - nr]);
+        let omega2_ref = p.omega_ref * p.omega_ref;
+        let np = p.table_payload.len();
+        let mut row = [0.0; MAX_TABLE];
+        table_row(&p.table_omega2, np, &p.table_theta, 0.0, &mut row[..np]);
+        let shape_norm = omega2_at(&row[..np], &p.table_payload, p.start);
+        let a0 = shape_norm / omega2_ref;
+        let mut theta0 = [0.0; MAX_PARAMS];
+        theta0[0] = a0;
+        theta0[1] = 2.0 * ZETA0 * a0.max(0.0).sqrt();
+        PayloadEstimator {
+            strain: p.strain,
+            drives,
+            nd,
+            nr,
+            svf: Svf::new(p.filter_bandwidth / p.omega_ref, p.omega_ref * ts),
+            strain_ref: p.strain_ref,
+            rate_ref: p.rate_ref,
+            omega2_ref,
+            table_omega2: p.table_omega2.clone(),
+            table_payload: p.table_payload.clone(),
+            table_theta: p.table_theta.clone(),
+            theta_measurement: p.theta_measurement,
+            row,
+            shape_payload: p.start,
+            shape_norm,
+            forgetting: p.forgetting,
+            excitation_min: p.excitation_min,
+            sigma_ok: p.sigma_ok,
+            conf_min: p.conf_min,
+            step_max: p.rate_max * ts,
+            xs: [0.0; ORDER],
+            xr: [[0.0; ORDER]; MAX_DRIVES],
+            started: false,
+            rls: Rls::new(3 + nd, &theta0, p.p0),
+            theta0,
+            estimate: p.start,
+            confidence: 0.0,
+            excited: false,
+            scheduled: p.start,
+        }
+    }
+
+    /// One sample of (checked, finite) measurements `y`; returns the payload for the schedule.
+    /// `fixed`: an operator override, which the schedule gets instead (the fit runs on, so that
+    /// a release hands back a current estimate).
+    pub fn step(&mut self, y: &[f64], fixed: Option<f64>) -> f64 {
+        self.filter(y);
+        self.fit(y);
+        match fixed {
+            Some(kg) => self.scheduled = kg,
+            None => {
+                if self.confidence >= self.conf_min {
+                    let d = (self.estimate - self.scheduled).clamp(-self.step_max, self.step_max);
+                    self.scheduled += d;
+                }
+            }
+        }
+        self.scheduled
+    }
+
+    fn filter(&mut self, y: &[f64]) {
+        let s = y[self.strain] / self.strain_ref;
+        if !self.started {
+            // Start at rest under the first sample: no filter transient at power-up.
+            self.xs = Svf::rest(s);
+            for j in 0..self.nd {
+                self.xr[j] = Svf::rest(self.drive(y, j));
+            }
+            self.started = true;
+        }
+        self.svf.step(&mut self.xs, s);
+        for j in 0..self.nd {
+            let v = self.drive(y, j);
+            self.svf.step(&mut self.xr[j], v);
+        }
+    }
+
+    /// Drive j, normalised: a joint rate (by rate_ref) or a base strain (by strain_ref).
+    fn drive(&self, y: &[f64], j: usize) -> f64 {
+        let scale = if j < self.nr {
+            self.rate_ref
+        } else {
+            self.strain_ref
+        };
+        y[self.drives[j]] / scale
+    }
+
+    fn fit(&mut self, y: &[f64]) {
+        let np = self.table_payload.len();
+        let theta = if self.table_theta.is_empty() {
+            0.0
+        } else {
+            y[self.theta_measurement]
+        };
+        table_row(
+            &self.table_omega2,
+            np,
+            &self.table_theta,
+            theta,
+            &mut self.row[..np],
+        );
+        let row = &self.row[..np];
+        // The fitted a0 = κ·g(θ_b2): κ stays constant while the elbow moves within the memory
+        // (the table's shape over θ_b2 at the start payload; the same for every payload within
+        // ~8 % on the 2DOF rig), and the mass is read at the current angle.
+        let g = omega2_at(row, &self.table_payload, self.shape_payload) / self.shape_norm;
+        let amp = self.strain_ref * (self.xs[1] * self.xs[1] + self.xs[2] * self.xs[2]).sqrt();
+        self.excited = amp >= self.excitation_min;
+        if self.excited {
+            let mut phi = [0.0; MAX_PARAMS];
+            phi[0] = -g * self.xs[0];
+            phi[1] = -self.xs[1];
+            phi[2] = 1.0;
+            for j in 0..self.nd {
+                // A rate's first derivative is an acceleration; a strain's second is.
+                phi[3 + j] = if j < self.nr {
+                    self.xr[j][1]
+                } else {
+                    self.xr[j][2]
+                };
+            }
+            self.rls.update(&phi, self.xs[2], self.forgetting);
+            if !self.rls.is_finite() {
+                // Overflow on absurd data: start the fit again rather than carry NaN.
+                self.rls.reset(&self.theta0);
+            }
+        }
+        let omega2 = self.rls.theta()[0] * g * self.omega2_ref;
+        let (kg, slope) = payload_at(row, &self.table_payload, omega2);
+        let (lo, hi) = (row[np - 1], row[0]);
+        // A frequency well outside what any payload in the schedule gives is no estimate.
+        let plausible = omega2 > 0.8 * lo && omega2 < 1.25 * hi;
+        if self.rls.updates() > 0 && plausible {
+            let sigma = slope.abs() * self.rls.variance(0).max(0.0).sqrt() * g * self.omega2_ref;
+            self.estimate = kg;
+            self.confidence = 1.0 / (1.0 + (sigma / self.sigma_ok).powi(2));
+        } else {
+            self.confidence = 0.0;
+        }
+    }
+
+    /// The latest estimate, kg (the start value until the fit has data).
+    pub fn estimate(&self) -> f64 {
+        self.estimate
+    }
+
+    /// Its confidence in [0, 1].
+    pub fn confidence(&self) -> f64 {
+        self.confidence
+    }
+
+    /// Whether the latest sample advanced the fit.
+    pub fn excited(&self) -> bool {
+        self.excited
+    }
+
+    /// The payload handed to the schedule in the latest step, kg.
+    pub fn scheduled(&self) -> f64 {
+        self.scheduled
+    }
+
+    /// The fitted ω₁² of the latest step at θ_b2 = 0, rad²/s².
+    pub fn omega2(&self) -> f64 {
+        self.rls.theta()[0] * self.omega2_ref
+    }
+}
+
+/// The table's row of ω² over the payloads at elbow angle `theta` (linear interpolation between
+/// rows, clamped to the θ_b2 grid; the only row when `thetas` is empty) into `out`.
+pub fn table_row(table: &[f64], np: usize, thetas: &[f64], theta: f64, out: &mut [f64]) {
+    let rows = thetas.len().max(1);
+    let (mut i, mut w) = (0, 0.0);
+    if rows > 1 {
+        let t = theta.clamp(thetas[0], thetas[rows - 1]);
+        while i + 2 < rows && thetas[i + 1] <= t {
+            i += 1;
+        }
+        w = (t - thetas[i]) / (thetas[i + 1] - thetas[i]);
+    }
+    let i1 = (i + 1).min(rows - 1);
+    for (k, o) in out.iter_mut().enumerate().take(np) {
+        *o = (1.0 - w) * table[i * np + k] + w * table[i1 * np + k];
+    }
+}
+
+/// Payload (kg) at ω² by linear interpolation in the table (ω² decreasing), clamped to its ends,
+/// and the local slope d m_p / d ω².
+pub fn payload_at(omega2: &[f64], payload: &[f64], w2: f64) -> (f64, f64) {
+    let last = omega2.len() - 1;
+    let mut i = 0;
+    while i + 1 < last && omega2[i + 1] >= w2 {
+        i += 1;
+    }
+    let slope = (payload[i + 1] - payload[i]) / (omega2[i + 1] - omega2[i]);
+    if w2 >= omega2[0] {
+        (payload[0], slope)
+    } else if w2 <= omega2[last] {
+        (payload[last], slope)
+    } else {
+        (payload[i] + slope * (w2 - omega2[i]), slope)
+    }
+}
+
+/// ω² at a payload by linear interpolation (payload increasing), clamped to the table.
+pub fn omega2_at(omega2: &[f64], payload: &[f64], kg: f64) -> f64 {
+    let last = payload.len() - 1;
+    let kg = kg.clamp(payload[0], payload[last]);
+    let mut i = 0;
+    while i + 1 < last && payload[i + 1] <= kg {
+        i += 1;
+    }
+    let w = (kg - payload[i]) / (payload[i + 1] - payload[i]);
+    omega2[i] + w * (omega2[i + 1] - omega2[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_lookups_are_inverse_and_clamped() {
+        let w2 = [400.0, 250.0, 160.0, 100.0];
+        let kg = [0.0, 0.1, 0.2, 0.3];
+        for m in [0.0, 0.05, 0.1, 0.17, 0.3] {
+            let (back, _) = payload_at(&w2, &kg, omega2_at(&w2, &kg, m));
+            assert!((back - m).abs() < 1e-12, "{m} -> {back}");
+        }
+        assert_eq!(payload_at(&w2, &kg, 1e4).0, 0.0);
+        assert_eq!(payload_at(&w2, &kg, 1.0).0, 0.3);
+        assert_eq!(omega2_at(&w2, &kg, -1.0), 400.0);
+    }
+
+    /// Rows over θ_b2 are interpolated linearly and clamped to the grid; without θ_b2 the one
+    /// row is returned as it is.
+    #[test]
+    fn table_rows_interpolate_between_angles() {
+        let table = [400.0, 100.0, 300.0, 60.0, 200.0, 20.0];
+        let mut out = [0.0; 2];
+        table_row(&table, 2, &[-1.0, 0.0, 1.0], 0.5, &mut out);
+        assert_eq!(out, [250.0, 40.0]);
+        table_row(&table, 2, &[-1.0, 0.0, 1.0], -3.0, &mut out);
+        assert_eq!(out, [400.0, 100.0]);
+        table_row(&table, 2, &[-1.0, 0.0, 1.0], 1.0, &mut out);
+        assert_eq!(out, [200.0, 20.0]);
+        table_row(&table[..2], 2, &[], 0.7, &mut out);
+        assert_eq!(out, [400.0, 100.0]);
+    }
+}
