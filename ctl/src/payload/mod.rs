@@ -7,10 +7,16 @@
 //! With the lowest of these modes dominant in the fitted gauge's strain s,
 //!
 //! ```text
-//! s̈ + a1·ṡ + a0·s = Σ_j b_j·θ̈_j + Σ_k d_k·s̈_k + c          a0 = ω₁²(θ_b2, m_p)
+//! s̈ + a1·ṡ + (a0 − Ω²)·s = Σ_j b_j·θ̈_j + Σ_k d_k·s̈_k + e1·sin θ_b2·Ω² + e2·sin θ_b2·θ̇_1² + c
+//! a0 = ω₁²(θ_b2, m_p)
 //! ```
 //!
 //! where c absorbs a static strain and s_k are optional further gauges (none in the designs).
+//! The rotation adds two effects the held-joint model leaves out, both large in fast elbow moves:
+//! the centrifugal softening of the rotating arm, −Ω²·s with Ω = Σ θ̇_j the outer link's absolute
+//! rate (exact for a rigidly rotating arm; known, so moved to the left-hand side), and, with an
+//! elbow, the centripetal forces link 2 (rate Ω) and the elbow's orbit (rate θ̇_1) exert on
+//! link 1's tip across the elbow angle (sin θ_b2 terms, fitted: e1, e2).
 //! Every signal passes through the same state-variable filter F = λ⁴/(s+λ)⁴, which yields F·s,
 //! F·ṡ, F·s̈, F·θ̈_j and F·s̈_k without differentiating noise; the equation holds for the filtered
 //! signals, so φ = [−F·s, −F·ṡ, 1, F·θ̈_j…, F·s̈_k…], z = F·s̈ is a linear regression for
@@ -21,7 +27,10 @@
 //! payload m₀, so that the fitted parameter stays constant while the elbow moves.
 //!
 //! The memory (forgetting) counts excited samples only: a payload change is forgotten within
-//! that much motion, and a long rest forgets nothing.
+//! that much motion, and a long rest forgets nothing. With an elbow it also counts elbow motion
+//! ([`ANGLE_MEMORY`]): the joint couplings b_j change with θ_b2 (cos θ_b2 terms), so data from
+//! far-away elbow angles, which constant b_j cannot fit together with the present ones, is
+//! forgotten.
 //!
 //! The fit advances only while the filtered strain oscillates above `excitation_min`: at rest, or
 //! while nothing excites the mode, θ and P are frozen, so the estimate cannot drift. Its confidence
@@ -29,7 +38,8 @@
 //! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, and only
 //! while the confidence is at least `conf_min`; an operator override fixes it instead.
 //!
-//! Per sample: 1 + (drive count) filter steps (4×4), one RLS update of ≤ 8 parameters and one
+//! Per sample: 1 + (drive count, + 2 with an elbow) filter steps (4×4), one RLS update of ≤ 10
+//! parameters and one
 //! table row (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond
 //! the table's fixed size.
 
@@ -43,8 +53,16 @@ use crate::artifact::PayloadEstimation;
 use rls::{MAX_PARAMS, Rls};
 use svf::{ORDER, Svf};
 
-/// Most drive regressors (joint rates and base strains together).
-pub const MAX_DRIVES: usize = MAX_PARAMS - 3;
+/// Most drive regressors (joint rates and base strains together) an artifact may name.
+pub const MAX_DRIVES: usize = 5;
+/// The centripetal regressors of a two-joint arm (sin θ_b2·Ω², sin θ_b2·θ̇_1²).
+const CONVECTIVE: usize = 2;
+const _: () = assert!(3 + MAX_DRIVES + CONVECTIVE <= MAX_PARAMS);
+/// Elbow motion (rad) over which the fit forgets by the factor e: the joint couplings of the
+/// mode change with cos θ_b2 (sign across ±π/2). 0.5 rad: the 2DOF rig's −1.8 rad elbow move
+/// within 9 % (0.3 rad: the 2 rad move 12.5 % off at 0.15 kg instead of 10.8 %; 0.7 and 1 rad:
+/// the −1.8 rad move 12 and 14 %; `tests/payload.rs`).
+pub const ANGLE_MEMORY: f64 = 0.5;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -59,6 +77,8 @@ pub struct PayloadEstimator {
     drives: [usize; MAX_DRIVES],
     nd: usize,
     nr: usize,
+    /// Whether the centripetal drives of an elbow are fitted (a θ_b2 axis and two joint rates).
+    convective: bool,
     svf: Svf,
     strain_ref: f64,
     rate_ref: f64,
@@ -80,6 +100,13 @@ pub struct PayloadEstimator {
     step_max: f64,
     xs: [f64; ORDER],
     xr: [[f64; ORDER]; MAX_DRIVES],
+    /// Filter states of the centripetal drives.
+    xc: [[f64; ORDER]; CONVECTIVE],
+    /// The elbow's travel since the start, integrated from its tacho (not the pot, whose noise
+    /// would forget data at rest), and its value at the latest excited sample.
+    travel: f64,
+    travel_fit: f64,
+    ts: f64,
     started: bool,
     rls: Rls,
     theta0: [f64; MAX_PARAMS],
@@ -104,6 +131,7 @@ impl PayloadEstimator {
         table_row(&p.table_omega2, np, &p.table_theta, 0.0, &mut row[..np]);
         let shape_norm = omega2_at(&row[..np], &p.table_payload, p.start);
         let a0 = shape_norm / omega2_ref;
+        let convective = !p.table_theta.is_empty() && nr == 2;
         let mut theta0 = [0.0; MAX_PARAMS];
         theta0[0] = a0;
         theta0[1] = 2.0 * ZETA0 * a0.max(0.0).sqrt();
@@ -112,6 +140,7 @@ impl PayloadEstimator {
             drives,
             nd,
             nr,
+            convective,
             svf: Svf::new(p.filter_bandwidth / p.omega_ref, p.omega_ref * ts),
             strain_ref: p.strain_ref,
             rate_ref: p.rate_ref,
@@ -130,8 +159,16 @@ impl PayloadEstimator {
             step_max: p.rate_max * ts,
             xs: [0.0; ORDER],
             xr: [[0.0; ORDER]; MAX_DRIVES],
+            xc: [[0.0; ORDER]; CONVECTIVE],
+            travel: 0.0,
+            travel_fit: 0.0,
+            ts,
             started: false,
-            rls: Rls::new(3 + nd, &theta0, p.p0),
+            rls: Rls::new(
+                3 + nd + if convective { CONVECTIVE } else { 0 },
+                &theta0,
+                p.p0,
+            ),
             theta0,
             estimate: p.start,
             confidence: 0.0,
@@ -166,6 +203,10 @@ impl PayloadEstimator {
             for j in 0..self.nd {
                 self.xr[j] = Svf::rest(self.drive(y, j));
             }
+            let c = self.centripetal(y);
+            for (x, v) in self.xc.iter_mut().zip(c) {
+                *x = Svf::rest(v);
+            }
             self.started = true;
         }
         self.svf.step(&mut self.xs, s);
@@ -173,6 +214,31 @@ impl PayloadEstimator {
             let v = self.drive(y, j);
             self.svf.step(&mut self.xr[j], v);
         }
+        if self.convective {
+            self.travel += y[self.drives[1]] * self.ts;
+            let c = self.centripetal(y);
+            for (x, v) in self.xc.iter_mut().zip(c) {
+                self.svf.step(x, v);
+            }
+        }
+    }
+
+    /// The centripetal drives of an elbow, normalised: sin θ_b2·Ω² and sin θ_b2·θ̇_1², rates by
+    /// rate_ref (zero without an elbow).
+    fn centripetal(&self, y: &[f64]) -> [f64; CONVECTIVE] {
+        if !self.convective {
+            return [0.0; CONVECTIVE];
+        }
+        let w1 = y[self.drives[0]] / self.rate_ref;
+        let w = w1 + y[self.drives[1]] / self.rate_ref;
+        let sin = y[self.theta_measurement].sin();
+        [sin * w * w, sin * w1 * w1]
+    }
+
+    /// Ω²/ω_ref², Ω = Σ θ̇_j the outer link's absolute rate: the arm's centrifugal softening.
+    fn softening(&self, y: &[f64]) -> f64 {
+        let w: f64 = self.drives[..self.nr].iter().map(|&k| y[k]).sum();
+        w * w / self.omega2_ref
     }
 
     /// Drive j, normalised: a joint rate (by rate_ref) or a base strain (by strain_ref).
@@ -219,7 +285,16 @@ impl PayloadEstimator {
                     self.xr[j][2]
                 };
             }
-            self.rls.update(&phi, self.xs[2], self.forgetting);
+            let mut forgetting = self.forgetting;
+            if self.convective {
+                for (k, x) in self.xc.iter().enumerate() {
+                    phi[3 + self.nd + k] = x[0];
+                }
+                forgetting *= (-(self.travel - self.travel_fit).abs() / ANGLE_MEMORY).exp();
+                self.travel_fit = self.travel;
+            }
+            let z = self.xs[2] - self.softening(y) * self.xs[0];
+            self.rls.update(&phi, z, forgetting);
             if !self.rls.is_finite() {
                 // Overflow on absurd data: start the fit again rather than carry NaN.
                 self.rls.reset(&self.theta0);

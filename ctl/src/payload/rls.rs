@@ -1,7 +1,7 @@
 //! Recursive least squares with forgetting in fixed-size arrays (no allocation, bounded work).
 
 /// Most parameters the fit can carry.
-pub const MAX_PARAMS: usize = 8;
+pub const MAX_PARAMS: usize = 10;
 
 /// θ̂ minimising Σ λ^(k−i)·(z_i − φ_iᵀθ)² with covariance P, the first `n` of `MAX_PARAMS`.
 #[derive(Debug, Clone, PartialEq)]
