@@ -38,7 +38,8 @@ fn chol_fixed<const N: usize>(a: &mut [f64], b: &mut [f64]) -> bool {
         for k in 0..j {
             d -= rows[j][k] * rows[j][k];
         }
-        if d <= 0.0 || !d.is_finite() {
+        // Positive and finite, in two compares (false for NaN too).
+        if !(d > 0.0 && d < f64::INFINITY) {
             return false;
         }
         let d = d.sqrt();

@@ -69,6 +69,9 @@ pub struct SimSpec {
     pub estimator_start: Option<Vec<f64>>,
     /// Conditional-integration anti-windup in the controller (on in every real use).
     pub anti_windup: bool,
+    /// Run the plant with RK4 substeps of at most this many seconds instead of its own rule
+    /// ([`SimRig::set_max_substep`]: a fine-step reference for accuracy studies; None: the rule).
+    pub max_substep: Option<f64>,
 }
 
 impl SimSpec {
@@ -86,6 +89,7 @@ impl SimSpec {
             plant_payload_change: None,
             estimator_start: None,
             anti_windup: true,
+            max_substep: None,
         }
     }
 }
@@ -143,6 +147,16 @@ pub fn simulate<W: Write>(
     }
     let mut sim = SimRig::new(rig, spec.seed)?;
     check_fit(rig, &sim, art)?;
+    if let Some(h) = spec.max_substep {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SimError::Option {
+                what: "max substep",
+                value: h,
+                expected: "a positive number of seconds",
+            });
+        }
+        sim.set_max_substep(h);
+    }
     if let Some(m) = spec.plant_payload {
         if !(m.is_finite() && m >= 0.0) {
             return Err(SimError::Option {

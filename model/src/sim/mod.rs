@@ -254,6 +254,14 @@ impl SimRig {
         self.h_max
     }
 
+    /// Use substeps of at most `h` seconds from now on instead of the rule's h_max (a fine-step
+    /// reference for accuracy studies; ignored unless finite and positive).
+    pub fn set_max_substep(&mut self, h: f64) {
+        if h.is_finite() && h > 0.0 {
+            self.h_max = h;
+        }
+    }
+
     /// ρ, the largest |eigenvalue| of the linearisations behind [`SimRig::max_substep`], rad/s.
     pub fn stiffest_rate(&self) -> f64 {
         self.rho
