@@ -29,6 +29,16 @@ fn one_dof() -> &'static Case {
     })
 }
 
+/// `configs/design-1dof-fast.toml`: a faster, less robust design for which the payload matters.
+fn one_dof_fast() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig1dof-horizontal.toml",
+        art: synthesise_coarse("rig1dof-horizontal.toml", "design-1dof-fast.toml", 4),
+        joints: 1,
+    })
+}
+
 fn two_dof() -> &'static Case {
     static C: OnceLock<Case> = OnceLock::new();
     C.get_or_init(|| Case {
@@ -125,6 +135,7 @@ fn estimate_within_10_percent_within_3_s_of_a_step_2dof() {
 struct Perf {
     settling_s: f64,
     residual: f64,
+    overshoot_pct: f64,
 }
 
 fn perf(c: &Case, truth: f64, fixed: Option<f64>) -> Perf {
@@ -154,6 +165,7 @@ fn perf(c: &Case, truth: f64, fixed: Option<f64>) -> Perf {
     Perf {
         settling_s,
         residual,
+        overshoot_pct: m.overshoot_pct,
     }
 }
 
@@ -167,14 +179,17 @@ fn check_performance(c: &Case) -> Vec<(f64, Perf, Perf, Perf)> {
         let ideal = perf(c, truth, Some(truth));
         let nom = perf(c, truth, Some(nominal));
         eprintln!(
-            "{} truth {truth:.4}: settling est {:.3} true {:.3} nominal {:.3} s; residual est {:.3} true {:.3} nominal {:.3} µstrain",
+            "{} truth {truth:.4}: settling est {:.3} true {:.3} nominal {:.3} s; residual est {:.3} true {:.3} nominal {:.3} µstrain; overshoot est {:.1} true {:.1} nominal {:.1} %",
             c.rig_file,
             est.settling_s,
             ideal.settling_s,
             nom.settling_s,
             est.residual,
             ideal.residual,
-            nom.residual
+            nom.residual,
+            est.overshoot_pct,
+            ideal.overshoot_pct,
+            nom.overshoot_pct
         );
         assert!(
             (est.settling_s - ideal.settling_s).abs() <= 0.15 * ideal.settling_s,
@@ -189,9 +204,23 @@ fn check_performance(c: &Case) -> Vec<(f64, Perf, Perf, Perf)> {
     out
 }
 
+/// Fixed at the nominal payload, the controller overshoots more with the heaviest payload than
+/// scheduled at the truth: by more than 5 points of the step (measured: 1DOF 22.1 against 12.5 %,
+/// 2DOF 21.5 against 14.0 %, the fast 1DOF design 23.1 against 12.9 %; other seeds within
+/// 0.2 points). Settling is not worse (docs/payload.md, "When estimation pays").
+fn assert_more_overshoot_at_nominal(heaviest: (f64, Perf, Perf, Perf)) {
+    let (truth, est, ideal, nom) = heaviest;
+    assert!(
+        nom.overshoot_pct > ideal.overshoot_pct + 5.0
+            && nom.overshoot_pct > est.overshoot_pct + 5.0,
+        "{truth} kg: nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+}
+
 #[test]
 fn performance_with_the_estimator_is_that_of_the_true_payload_1dof() {
-    check_performance(one_dof());
+    let r = check_performance(one_dof());
+    assert_more_overshoot_at_nominal(r[2]);
 }
 
 fn check_standstill(c: &Case) {
@@ -266,6 +295,29 @@ fn performance_with_the_estimator_is_that_of_the_true_payload_2dof() {
         nom.residual > 1.5 * ideal.residual && nom.residual > 1.5 * est.residual,
         "nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
     );
+    assert_more_overshoot_at_nominal(r[2]);
+}
+
+/// When estimation pays (docs/payload.md): with the demanding 1DOF design the controller fixed at
+/// the nominal 0.1 kg rings with the heaviest payload (0.225 kg: the second bending mode, 31.5 Hz,
+/// at ~45 µstrain RMS, 12× the residual at the true payload, over the design's 5 µstrain goal;
+/// overshoot 23 % against 13 %), while the estimator stays within 15 % of the controller at the
+/// true payload (`check_performance`). Seeds 11–13 give 12.4–12.9× and the same overshoots.
+#[test]
+fn estimation_pays_with_a_demanding_design_1dof() {
+    let r = check_performance(one_dof_fast());
+    let (_, est, ideal, nom) = r[2];
+    assert!(
+        nom.residual > 3.0 * ideal.residual && nom.residual > 3.0 * est.residual,
+        "nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+    let goals = design::eval::Goals::read(&config("design-1dof-fast.toml")).unwrap();
+    let goal = goals.residual_strain.expect("a residual-strain goal");
+    assert!(
+        est.residual < goal && ideal.residual < goal && nom.residual > goal,
+        "goal {goal} µstrain: nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+    assert_more_overshoot_at_nominal(r[2]);
 }
 
 #[test]

@@ -70,6 +70,13 @@ artifact!(
     None
 );
 artifact!(
+    h1_fast,
+    "rig1dof-horizontal.toml",
+    "design-1dof-fast.toml",
+    true,
+    None
+);
+artifact!(
     v1,
     "rig1dof-vertical.toml",
     "design-1dof-vertical.toml",
@@ -297,6 +304,18 @@ fn default_1dof_horizontal_meets_its_goals_on_three_modes() {
         "rig1dof-horizontal.toml",
         "design-1dof.toml",
         h1(),
+        "step:0.5@0.5",
+    );
+}
+
+/// The demanding design that shows when payload estimation pays (tests/payload.rs): scheduled
+/// at the true payload it too meets its (tighter) goals over the schedule on 3 modes.
+#[test]
+fn fast_1dof_horizontal_meets_its_goals_on_three_modes() {
+    tracks_with_more_modes(
+        "rig1dof-horizontal.toml",
+        "design-1dof-fast.toml",
+        h1_fast(),
         "step:0.5@0.5",
     );
 }

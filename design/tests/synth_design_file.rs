@@ -30,6 +30,7 @@ settling_time_s = 1.5
 fn shipped_design_files_parse() {
     for f in [
         "design-1dof.toml",
+        "design-1dof-fast.toml",
         "design-2dof.toml",
         "design-1dof-vertical.toml",
         "design-2dof-vertical.toml",
