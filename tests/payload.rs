@@ -10,7 +10,7 @@
 use design::eval::step_metrics;
 use design::run::Run;
 use design::simulate::{SimSpec, SimSummary, simulate_to_run};
-use flexarm_tests::{config, synthesise_coarse};
+use flexarm_tests::{config, synthesise_coarse, synthesise_coarse_edited};
 use std::sync::OnceLock;
 
 struct Case {
@@ -318,6 +318,83 @@ fn estimation_pays_with_a_demanding_design_1dof() {
         "goal {goal} µstrain: nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
     );
     assert_more_overshoot_at_nominal(r[2]);
+}
+
+/// The weight sweep behind `design-1dof-fast.toml` (docs/payload.md, "When estimation pays"):
+/// estimator / truth / nominal at 0.9 × max for LQG weights around the default designs. Prints
+/// figures, asserts nothing beyond `perf`'s (no fault, settles):
+/// `cargo test -p flexarm-tests --test payload -- --ignored --nocapture weight_sweep`
+#[test]
+#[ignore = "prints the figures of docs/payload.md, asserts nothing"]
+fn weight_sweep_at_the_heaviest_payload() {
+    const QP: &str = "q_p = 400.0";
+    const QI: &str = "q_i = 1.0e-3";
+    let one: &[(&str, &[(&str, &str)])] = &[
+        ("default", &[]),
+        ("q_p 2000", &[(QP, "q_p = 2000.0")]),
+        (
+            "q_p 2000 q_i 1e-2",
+            &[(QP, "q_p = 2000.0"), (QI, "q_i = 1.0e-2")],
+        ),
+        ("q_p 4000", &[(QP, "q_p = 4000.0")]),
+        (
+            "q_p 4000 q_i 1e-2",
+            &[(QP, "q_p = 4000.0"), (QI, "q_i = 1.0e-2")],
+        ),
+        (
+            "q_p 4000 q_i 3e-2",
+            &[(QP, "q_p = 4000.0"), (QI, "q_i = 3.0e-2")],
+        ),
+        (
+            "q_p 1e4 q_i 3e-2",
+            &[(QP, "q_p = 1.0e4"), (QI, "q_i = 3.0e-2")],
+        ),
+        ("r 0.1", &[("r = 1.0", "r = 0.1")]),
+        ("q_v 10", &[("q_v = 1.0", "q_v = 10.0")]),
+        ("q_v 100", &[("q_v = 1.0", "q_v = 100.0")]),
+        ("q_w 1e-3", &[("q_w = 1.0e-4", "q_w = 1.0e-3")]),
+        ("q_w 1e-2", &[("q_w = 1.0e-4", "q_w = 1.0e-2")]),
+    ];
+    let two: &[(&str, &[(&str, &str)])] = &[(
+        "q_p 1200 q_i 3e-3 q_w 1e-4",
+        &[
+            ("q_p = [400.0, 400.0]", "q_p = [1200.0, 1200.0]"),
+            ("q_i = [1.0e-3, 1.0e-3]", "q_i = [3.0e-3, 3.0e-3]"),
+            ("q_w = 1.0e-2", "q_w = 1.0e-4"),
+        ],
+    )];
+    let cases = [
+        ("rig1dof-horizontal.toml", "design-1dof.toml", 1, one),
+        ("rig2dof-horizontal.toml", "design-2dof.toml", 2, two),
+    ];
+    for (rig_file, design_file, joints, sweep) in cases {
+        for (label, edits) in sweep {
+            let c = Case {
+                rig_file,
+                art: synthesise_coarse_edited(rig_file, design_file, 4, edits),
+                joints,
+            };
+            let truth = 0.9 * payload_max(&c);
+            let nominal = c.art.payload_estimator.as_ref().unwrap().start;
+            let p = [
+                perf(&c, truth, None),
+                perf(&c, truth, Some(truth)),
+                perf(&c, truth, Some(nominal)),
+            ];
+            let f = |g: fn(&Perf) -> f64, d: usize| {
+                p.iter()
+                    .map(|x| format!("{:.d$}", g(x)))
+                    .collect::<Vec<_>>()
+                    .join(" / ")
+            };
+            eprintln!(
+                "{design_file} {label}, {truth:.3} kg, estimator / truth / nominal: settling {} s; residual {} µstrain; overshoot {} %",
+                f(|x| x.settling_s, 3),
+                f(|x| x.residual, 2),
+                f(|x| x.overshoot_pct, 1)
+            );
+        }
+    }
 }
 
 #[test]

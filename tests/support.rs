@@ -44,7 +44,25 @@ pub fn workspace_bin(name: &str) -> PathBuf {
 /// Designs `rig` with `design_file`, every schedule axis thinned to at most `max_points`
 /// points (ends kept) so that tests stay fast in the dev profile.
 pub fn synthesise_coarse(rig: &str, design_file: &str, max_points: usize) -> ctl::Artifact {
-    let mut design = design::synth::Design::load(&config(design_file)).expect("design file");
+    synthesise_coarse_edited(rig, design_file, max_points, &[])
+}
+
+/// [`synthesise_coarse`] with text `edits` (from, to) applied to the design file first, e.g.
+/// `("q_p = 400.0", "q_p = 4000.0")` for a weight sweep; each `from` must occur in the file.
+pub fn synthesise_coarse_edited(
+    rig: &str,
+    design_file: &str,
+    max_points: usize,
+    edits: &[(&str, &str)],
+) -> ctl::Artifact {
+    let path = config(design_file);
+    let mut text = std::fs::read_to_string(&path).expect("design file");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{design_file} has no '{from}'");
+        text = text.replace(from, to);
+    }
+    let mut design =
+        design::synth::Design::parse(&text, &path.display().to_string()).expect("design file");
     let rig_model = model::load_rig(&config(rig)).expect("rig");
     let mut axes = design
         .axes
