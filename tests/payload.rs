@@ -2,7 +2,8 @@
 //! payload on the plant, controller starting from the nominal payload (0.1 kg), true payload
 //! 0.3, 0.6 and 0.9 × the schedule's maximum (0.25 kg), horizontal mounting, 1DOF and 2DOF
 //! (the 2DOF fit reads link 1's outer gauge and maps its frequency through the ω²(θ_b2, m_p)
-//! table of the held-joint modes, docs/payload.md).
+//! table of the held-joint modes, docs/payload.md). `design-1dof-fast.toml`, a faster and less
+//! robust 1DOF design, shows when estimation pays: fixed at the nominal payload it rings.
 //!
 //! Schedules are thinned (`synthesise_coarse`: at most 4 points per axis) to keep the tests fast;
 //! the estimator's table spans the same payload range and the comparisons run one schedule.
