@@ -2,7 +2,8 @@
 //! payload on the plant, controller starting from the nominal payload (0.1 kg), true payload
 //! 0.3, 0.6 and 0.9 × the schedule's maximum (0.25 kg), horizontal mounting, 1DOF and 2DOF
 //! (the 2DOF fit reads link 1's outer gauge and maps its frequency through the ω²(θ_b2, m_p)
-//! table of the held-joint modes, docs/payload.md).
+//! table of the held-joint modes, docs/payload.md). `design-1dof-fast.toml`, a faster and less
+//! robust 1DOF design, shows when estimation pays: fixed at the nominal payload it rings.
 //!
 //! Schedules are thinned (`synthesise_coarse`: at most 4 points per axis) to keep the tests fast;
 //! the estimator's table spans the same payload range and the comparisons run one schedule.
@@ -10,7 +11,7 @@
 use design::eval::step_metrics;
 use design::run::Run;
 use design::simulate::{SimSpec, SimSummary, simulate_to_run};
-use flexarm_tests::{config, synthesise_coarse};
+use flexarm_tests::{config, synthesise_coarse, synthesise_coarse_edited};
 use std::sync::OnceLock;
 
 struct Case {
@@ -25,6 +26,16 @@ fn one_dof() -> &'static Case {
     C.get_or_init(|| Case {
         rig_file: "rig1dof-horizontal.toml",
         art: synthesise_coarse("rig1dof-horizontal.toml", "design-1dof.toml", 4),
+        joints: 1,
+    })
+}
+
+/// `configs/design-1dof-fast.toml`: a faster, less robust design for which the payload matters.
+fn one_dof_fast() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig1dof-horizontal.toml",
+        art: synthesise_coarse("rig1dof-horizontal.toml", "design-1dof-fast.toml", 4),
         joints: 1,
     })
 }
@@ -125,6 +136,7 @@ fn estimate_within_10_percent_within_3_s_of_a_step_2dof() {
 struct Perf {
     settling_s: f64,
     residual: f64,
+    overshoot_pct: f64,
 }
 
 fn perf(c: &Case, truth: f64, fixed: Option<f64>) -> Perf {
@@ -154,6 +166,7 @@ fn perf(c: &Case, truth: f64, fixed: Option<f64>) -> Perf {
     Perf {
         settling_s,
         residual,
+        overshoot_pct: m.overshoot_pct,
     }
 }
 
@@ -167,14 +180,17 @@ fn check_performance(c: &Case) -> Vec<(f64, Perf, Perf, Perf)> {
         let ideal = perf(c, truth, Some(truth));
         let nom = perf(c, truth, Some(nominal));
         eprintln!(
-            "{} truth {truth:.4}: settling est {:.3} true {:.3} nominal {:.3} s; residual est {:.3} true {:.3} nominal {:.3} µstrain",
+            "{} truth {truth:.4}: settling est {:.3} true {:.3} nominal {:.3} s; residual est {:.3} true {:.3} nominal {:.3} µstrain; overshoot est {:.1} true {:.1} nominal {:.1} %",
             c.rig_file,
             est.settling_s,
             ideal.settling_s,
             nom.settling_s,
             est.residual,
             ideal.residual,
-            nom.residual
+            nom.residual,
+            est.overshoot_pct,
+            ideal.overshoot_pct,
+            nom.overshoot_pct
         );
         assert!(
             (est.settling_s - ideal.settling_s).abs() <= 0.15 * ideal.settling_s,
@@ -189,9 +205,23 @@ fn check_performance(c: &Case) -> Vec<(f64, Perf, Perf, Perf)> {
     out
 }
 
+/// Fixed at the nominal payload, the controller overshoots more with the heaviest payload than
+/// scheduled at the truth: by more than 5 points of the step (measured: 1DOF 22.1 against 12.5 %,
+/// 2DOF 21.5 against 14.0 %, the fast 1DOF design 23.1 against 12.9 %; other seeds within
+/// 0.2 points). Settling is not worse (docs/payload.md, "When estimation pays").
+fn assert_more_overshoot_at_nominal(heaviest: (f64, Perf, Perf, Perf)) {
+    let (truth, est, ideal, nom) = heaviest;
+    assert!(
+        nom.overshoot_pct > ideal.overshoot_pct + 5.0
+            && nom.overshoot_pct > est.overshoot_pct + 5.0,
+        "{truth} kg: nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+}
+
 #[test]
 fn performance_with_the_estimator_is_that_of_the_true_payload_1dof() {
-    check_performance(one_dof());
+    let r = check_performance(one_dof());
+    assert_more_overshoot_at_nominal(r[2]);
 }
 
 fn check_standstill(c: &Case) {
@@ -266,6 +296,106 @@ fn performance_with_the_estimator_is_that_of_the_true_payload_2dof() {
         nom.residual > 1.5 * ideal.residual && nom.residual > 1.5 * est.residual,
         "nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
     );
+    assert_more_overshoot_at_nominal(r[2]);
+}
+
+/// When estimation pays (docs/payload.md): with the demanding 1DOF design the controller fixed at
+/// the nominal 0.1 kg rings with the heaviest payload (0.225 kg: the second bending mode, 31.5 Hz,
+/// at ~45 µstrain RMS, 12× the residual at the true payload, over the design's 5 µstrain goal;
+/// overshoot 23 % against 13 %), while the estimator stays within 15 % of the controller at the
+/// true payload (`check_performance`). Seeds 11–13 give 12.4–12.9× and the same overshoots.
+#[test]
+fn estimation_pays_with_a_demanding_design_1dof() {
+    let r = check_performance(one_dof_fast());
+    let (_, est, ideal, nom) = r[2];
+    assert!(
+        nom.residual > 3.0 * ideal.residual && nom.residual > 3.0 * est.residual,
+        "nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+    let goals = design::eval::Goals::read(&config("design-1dof-fast.toml")).unwrap();
+    let goal = goals.residual_strain.expect("a residual-strain goal");
+    assert!(
+        est.residual < goal && ideal.residual < goal && nom.residual > goal,
+        "goal {goal} µstrain: nominal {nom:?}, truth {ideal:?}, estimator {est:?}"
+    );
+    assert_more_overshoot_at_nominal(r[2]);
+}
+
+/// The weight sweep behind `design-1dof-fast.toml` (docs/payload.md, "When estimation pays"):
+/// estimator / truth / nominal at 0.9 × max for LQG weights around the default designs. Prints
+/// figures, asserts nothing beyond `perf`'s (no fault, settles):
+/// `cargo test -p flexarm-tests --test payload -- --ignored --nocapture weight_sweep`
+#[test]
+#[ignore = "prints the figures of docs/payload.md, asserts nothing"]
+fn weight_sweep_at_the_heaviest_payload() {
+    const QP: &str = "q_p = 400.0";
+    const QI: &str = "q_i = 1.0e-3";
+    let one: &[(&str, &[(&str, &str)])] = &[
+        ("default", &[]),
+        ("q_p 2000", &[(QP, "q_p = 2000.0")]),
+        (
+            "q_p 2000 q_i 1e-2",
+            &[(QP, "q_p = 2000.0"), (QI, "q_i = 1.0e-2")],
+        ),
+        ("q_p 4000", &[(QP, "q_p = 4000.0")]),
+        (
+            "q_p 4000 q_i 1e-2",
+            &[(QP, "q_p = 4000.0"), (QI, "q_i = 1.0e-2")],
+        ),
+        (
+            "q_p 4000 q_i 3e-2",
+            &[(QP, "q_p = 4000.0"), (QI, "q_i = 3.0e-2")],
+        ),
+        (
+            "q_p 1e4 q_i 3e-2",
+            &[(QP, "q_p = 1.0e4"), (QI, "q_i = 3.0e-2")],
+        ),
+        ("r 0.1", &[("r = 1.0", "r = 0.1")]),
+        ("q_v 10", &[("q_v = 1.0", "q_v = 10.0")]),
+        ("q_v 100", &[("q_v = 1.0", "q_v = 100.0")]),
+        ("q_w 1e-3", &[("q_w = 1.0e-4", "q_w = 1.0e-3")]),
+        ("q_w 1e-2", &[("q_w = 1.0e-4", "q_w = 1.0e-2")]),
+    ];
+    let two: &[(&str, &[(&str, &str)])] = &[(
+        "q_p 1200 q_i 3e-3 q_w 1e-4",
+        &[
+            ("q_p = [400.0, 400.0]", "q_p = [1200.0, 1200.0]"),
+            ("q_i = [1.0e-3, 1.0e-3]", "q_i = [3.0e-3, 3.0e-3]"),
+            ("q_w = 1.0e-2", "q_w = 1.0e-4"),
+        ],
+    )];
+    let cases = [
+        ("rig1dof-horizontal.toml", "design-1dof.toml", 1, one),
+        ("rig2dof-horizontal.toml", "design-2dof.toml", 2, two),
+    ];
+    for (rig_file, design_file, joints, sweep) in cases {
+        for (label, edits) in sweep {
+            let c = Case {
+                rig_file,
+                art: synthesise_coarse_edited(rig_file, design_file, 4, edits),
+                joints,
+            };
+            let truth = 0.9 * payload_max(&c);
+            let nominal = c.art.payload_estimator.as_ref().unwrap().start;
+            let p = [
+                perf(&c, truth, None),
+                perf(&c, truth, Some(truth)),
+                perf(&c, truth, Some(nominal)),
+            ];
+            let f = |g: fn(&Perf) -> f64, d: usize| {
+                p.iter()
+                    .map(|x| format!("{:.d$}", g(x)))
+                    .collect::<Vec<_>>()
+                    .join(" / ")
+            };
+            eprintln!(
+                "{design_file} {label}, {truth:.3} kg, estimator / truth / nominal: settling {} s; residual {} µstrain; overshoot {} %",
+                f(|x| x.settling_s, 3),
+                f(|x| x.residual, 2),
+                f(|x| x.overshoot_pct, 1)
+            );
+        }
+    }
 }
 
 #[test]
