@@ -166,6 +166,14 @@ pub struct Artifact {
     pub payload_estimator: Option<PayloadEstimation>,
 }
 
+impl Artifact {
+    /// The span (first, last) of the schedule's payload axis, kg; None without one.
+    pub fn payload_range(&self) -> Option<(f64, f64)> {
+        let ax = self.axes.iter().find(|ax| ax.var == AxisVar::Payload)?;
+        Some((*ax.grid.first()?, *ax.grid.last()?))
+    }
+}
+
 /// Parameters of the online payload estimator (see [`crate::payload`] for the method), designed
 /// offline by `design synth` from the rig model.
 ///

@@ -452,3 +452,59 @@ fn simulate_refuses_bad_input_with_exit_2() {
     assert_eq!(good.0, 0, "{}", good.1);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn controller_payload_fixes_the_scheduled_payload_and_refuses_values_off_the_axis() {
+    let dir = std::env::temp_dir().join(format!("flexarm-sim-fix-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c1 = dir.join("ctl1.bin");
+    ctl::save(&c1, h1()).unwrap();
+    let out = dir.join("run.csv");
+    let (lo, hi) = h1().payload_range().unwrap();
+    let fixed = 0.5 * (lo + hi);
+    let rig1 = cfg("rig1dof-horizontal.toml");
+    let args = |payload: &str| {
+        vec![
+            "simulate".to_string(),
+            rig1.display().to_string(),
+            "--controller".into(),
+            c1.display().to_string(),
+            "--reference".into(),
+            "step:0.5@0.1".into(),
+            "--duration".into(),
+            "1.5".into(),
+            "--plant-payload".into(),
+            hi.to_string(),
+            format!("--controller-payload={payload}"),
+            "-o".into(),
+            out.display().to_string(),
+        ]
+    };
+    let run_with = |payload: &str| {
+        let a = args(payload);
+        design_cli(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+
+    let (code, err) = run_with(&fixed.to_string());
+    assert_eq!(code, 0, "{err}");
+    let run = Run::read(&out).unwrap();
+    let sched = run
+        .column("sched_payload")
+        .expect("a scheduled payload column");
+    assert!(sched.iter().all(|&p| p == fixed), "the override held");
+    // The estimator keeps fitting behind the override: it moves off the nominal towards the
+    // heavier plant.
+    let est = run.column("payload_est").unwrap();
+    assert!(
+        est.last().unwrap() > &(fixed + 0.01),
+        "estimate {:?}",
+        est.last()
+    );
+
+    for bad in ["NaN", "-0.1", &(hi + 0.1).to_string()] {
+        let (code, err) = run_with(bad);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("--controller-payload"), "{bad}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -46,6 +46,10 @@ pub struct SimulateArgs {
     /// True payload on the simulated rig, kg, unknown to the controller.
     #[arg(long)]
     pub plant_payload: Option<f64>,
+    /// Fix the payload the controller schedules on, kg, from the start (the operator's
+    /// override; default: the online estimator drives it from the nominal payload).
+    #[arg(long)]
+    pub controller_payload: Option<f64>,
     /// Constant joint torque disturbance, N·m, comma-separated per joint.
     #[arg(long, value_delimiter = ',')]
     pub disturbance: Vec<f64>,
@@ -91,6 +95,10 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
     let reference = Reference::parse(&args.reference, &ReferenceContext::from_artifact(&art))?;
     let mut spec = SimSpec::new(args.duration, args.seed);
     spec.plant_payload = args.plant_payload;
+    spec.controller_payload = args
+        .controller_payload
+        .map(|kg| checked_controller_payload(&art, kg))
+        .transpose()?;
     spec.disturbance = args.disturbance.clone();
     spec.disturbance_at = args.disturbance_at;
     spec.disturbance_until = args.disturbance_until.unwrap_or(f64::INFINITY);
@@ -121,4 +129,19 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
         println!("{}", plot_path.display());
     }
     Ok(summary.faults)
+}
+
+/// The override must lie on the schedule's payload axis, as `rtd`'s payload command must.
+fn checked_controller_payload(art: &ctl::Artifact, kg: f64) -> Result<f64, String> {
+    let Some((lo, hi)) = art.payload_range() else {
+        return Err(format!(
+            "--controller-payload {kg}: the controller has no payload axis to fix"
+        ));
+    };
+    if !(lo..=hi).contains(&kg) {
+        return Err(format!(
+            "--controller-payload {kg}: expected a payload in kg within the schedule's axis [{lo}, {hi}]"
+        ));
+    }
+    Ok(kg)
 }

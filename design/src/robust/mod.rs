@@ -19,7 +19,7 @@
 
 use crate::eval::{MetricStats, Metrics, evaluate, summarize};
 use crate::simulate::{SimError, SimSpec, simulate_to_run};
-use ctl::{Artifact, AxisVar, Reference, ReferenceContext};
+use ctl::{Artifact, Reference, ReferenceContext};
 use model::Rig;
 use model::sim::Rng;
 use rayon::prelude::*;
@@ -97,12 +97,7 @@ pub struct RobustSpec {
 
 /// The payload range of the artifact's payload axis (the rig's nominal if it has none).
 pub fn payload_range(art: &Artifact, rig: &Rig) -> (f64, f64) {
-    art.axes
-        .iter()
-        .find(|a| a.var == AxisVar::Payload)
-        .map_or((rig.payload, rig.payload), |a| {
-            (a.grid[0], a.grid[a.grid.len() - 1])
-        })
+    art.payload_range().unwrap_or((rig.payload, rig.payload))
 }
 
 fn around(rng: &mut Rng, half: f64) -> f64 {

@@ -31,12 +31,9 @@ impl CommandLimits {
         let mut joint_max = [0.0; MAX_J];
         joint_min[..n_j].copy_from_slice(&a.limits.joint_min[..n_j]);
         joint_max[..n_j].copy_from_slice(&a.limits.joint_max[..n_j]);
-        let payload = a.axes.iter().find(|ax| ax.var == ctl::AxisVar::Payload);
-        let (payload_min, payload_max) = match payload.map(|ax| &ax.grid[..]) {
-            Some([first, .., last]) => (*first, *last),
-            Some([only]) => (*only, *only),
-            _ => (f64::INFINITY, f64::NEG_INFINITY),
-        };
+        let (payload_min, payload_max) = a
+            .payload_range()
+            .unwrap_or((f64::INFINITY, f64::NEG_INFINITY));
         CommandLimits {
             n_j,
             joint_min,
