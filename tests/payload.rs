@@ -338,3 +338,140 @@ fn check_manoeuvres(specs: &[&str]) {
         }
     }
 }
+
+// ---- Vertical mounting (gravity): the rigs' vertical variants, same standard step. ----
+
+fn one_dof_vertical() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig1dof-vertical.toml",
+        art: synthesise_coarse("rig1dof-vertical.toml", "design-1dof-vertical.toml", 4),
+        joints: 1,
+    })
+}
+
+fn two_dof_vertical() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig2dof-vertical.toml",
+        art: synthesise_coarse("rig2dof-vertical.toml", "design-2dof-vertical.toml", 4),
+        joints: 2,
+    })
+}
+
+/// The measurements of a run in the artifact's order, per sample.
+fn measurements(c: &Case, r: &Run) -> Vec<Vec<f64>> {
+    let cols: Vec<&[f64]> = c
+        .art
+        .measurements
+        .iter()
+        .map(|m| r.column(&m.name).expect("measurement column"))
+        .collect();
+    (0..r.time().len())
+        .map(|k| cols.iter().map(|col| col[k]).collect())
+        .collect()
+}
+
+fn probe(c: &Case, spec: &str) {
+    let ctx = ctl::ReferenceContext::from_artifact(&c.art);
+    let rig = model::load_rig(&config(c.rig_file)).unwrap();
+    for frac in [0.3, 0.6, 0.9] {
+        let truth = frac * payload_max(c);
+        let r = ctl::Reference::parse(spec, &ctx).unwrap();
+        let (run, summary) = simulate_to_run(&rig, &c.art, r, &sim(5.0, truth, None)).unwrap();
+        assert_eq!(summary.faults, 0);
+        let last = |name: &str| *run.column(name).unwrap().last().unwrap();
+        let est = run.column("payload_est").unwrap();
+        let conf = run.column("payload_conf").unwrap();
+        let sched = run.column("sched_payload").unwrap();
+        let worst_sched = sched
+            .iter()
+            .zip(conf)
+            .map(|(s, _)| (s - truth).abs() / truth)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{} {spec}, truth {truth:.3}: within 10 % from {:?} s, final {:.4} ({:+.1} %, conf {:.2}), sched {:.4}, worst sched err {:.1} %",
+            c.rig_file,
+            within_10pct_from(&run, truth),
+            last("payload_est"),
+            100.0 * (est[est.len() - 1] / truth - 1.0),
+            last("payload_conf"),
+            last("sched_payload"),
+            100.0 * worst_sched
+        );
+        let ys = measurements(c, &run);
+        let p = c.art.payload_estimator.as_ref().unwrap();
+        let np = p.table_payload.len();
+        let mut row = vec![0.0; np];
+        let th2 = ys.last().unwrap()[p.theta_measurement];
+        ctl::payload::table_row(&p.table_omega2, np, &p.table_theta, if p.table_theta.is_empty() { 0.0 } else { th2 }, &mut row);
+        let w2_true = ctl::payload::omega2_at(&row, &p.table_payload, truth);
+        let k0 = run.time().iter().position(|&t| t >= 0.45).unwrap();
+        for (memory, from) in [(None, 0), (None, k0), (Some(1.0), k0)] {
+            for gravity in [false, true] {
+                let mut q = p.clone();
+                if let Some(f) = memory {
+                    q.forgetting = f;
+                }
+                let mut e = ctl::payload::PayloadEstimator::new(&q, c.art.ts);
+                if gravity {
+                    e = e.with_gravity(&c.art.joint_angle_measurement);
+                }
+                let (mut sum, mut n) = (0.0, 0);
+                let dump = std::env::var("PROBE_DUMP").is_ok() && memory.is_none() && from == 0;
+                let lam = q.forgetting;
+                let mut prev = 0.0;
+                let mut win = [0.0f64; 50];
+                let mut wn = [0usize; 50];
+                for (k, y) in ys[from..].iter().enumerate() {
+                    e.step(y, None);
+                    if e.excited() && e.fit_error_variance() != prev {
+                        let e2 = (e.fit_error_variance() - lam * prev) / (1.0 - lam);
+                        win[(k / 100).min(49)] += e2;
+                        wn[(k / 100).min(49)] += 1;
+                    }
+                    prev = e.fit_error_variance();
+                    if dump && gravity && k % 20 == 0 && run.time()[k] < 1.4 {
+                        eprintln!("     t {:.2} s {:.1} th {:.3} exc {} w2 {:.1} conf {:.2}", run.time()[k], y[p.strain], y[0], e.excited(), e.omega2(), e.confidence());
+                    }
+                    if e.excited() {
+                        sum += e.fit_error_variance();
+                        n += 1;
+                    }
+                }
+                if dump {
+                    let w: Vec<String> = win.iter().zip(&wn).take(20).map(|(a, &b)| format!("{:.1}", if b > 0 { (a / b as f64).sqrt() } else { 0.0 })).collect();
+                    eprintln!("    rms e per 0.1 s: {}", w.join(" "));
+                }
+                eprintln!(
+                    "   replay from {:.2} s memory {} gravity {gravity}: final {:.4} ({:+.1} %, conf {:.2}), omega2(θb2=0) {:.1} (table at truth, final θb2: {:.1}), mean var {:.3e} over {n}",
+                    run.time()[from],
+                    if memory.is_some() { "batch" } else { "0.15 s" },
+                    e.estimate(),
+                    100.0 * (e.estimate() / truth - 1.0),
+                    e.confidence(),
+                    e.omega2(),
+                    w2_true,
+                    sum / n.max(1) as f64
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn probe_vertical() {
+    if std::env::var("PROBE_1").is_ok() {
+        probe(one_dof_vertical(), "step:0.5@0.5");
+        return;
+    }
+    if std::env::var("PROBE_H").is_ok() {
+        probe(one_dof(), "step:0.5@0.5");
+        probe(two_dof(), "step:0.5@0.5|step:0.5@0.5");
+        return;
+    }
+    probe(one_dof_vertical(), "step:0.5@0.5");
+    for spec in ["step:0.5@0.5|step:0.5@0.5", "step:0.5@0.5|step:0@0.5", "step:0@0.5|step:0.5@0.5"] {
+        probe(two_dof_vertical(), spec);
+    }
+}

@@ -49,7 +49,7 @@ pub mod svf;
 
 pub use check::check;
 
-use crate::artifact::PayloadEstimation;
+use crate::artifact::{Artifact, PayloadEstimation};
 use rls::{MAX_PARAMS, Rls};
 use svf::{ORDER, Svf};
 
@@ -57,12 +57,17 @@ use svf::{ORDER, Svf};
 pub const MAX_DRIVES: usize = 5;
 /// The centripetal regressors of a two-joint arm (sin θ_b2·Ω², sin θ_b2·θ̇_1²).
 const CONVECTIVE: usize = 2;
-const _: () = assert!(3 + MAX_DRIVES + CONVECTIVE <= MAX_PARAMS);
+/// Most gravity regressors: cos of link 1's and link 2's absolute angle.
+pub const MAX_GRAVITY: usize = 2;
+const _: () = assert!(3 + MAX_DRIVES + CONVECTIVE + MAX_GRAVITY <= MAX_PARAMS);
 /// Elbow motion (rad) over which the fit forgets by the factor e: the joint couplings of the
 /// mode change with cos θ_b2 (sign across ±π/2). 0.5 rad: the 2DOF rig's −1.8 rad elbow move
 /// within 9 % (0.3 rad: the 2 rad move 12.5 % off at 0.15 kg instead of 10.8 %; 0.7 and 1 rad:
 /// the −1.8 rad move 12 and 14 %; `tests/payload.rs`).
 pub const ANGLE_MEMORY: f64 = 0.5;
+/// Rest (s) after which, under gravity, the next excitation starts a fresh fit
+/// ([`PayloadEstimator::with_gravity`]); a fifth of it when the fit has no confidence.
+pub const GRAVITY_REST_S: f64 = 0.1;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -102,6 +107,14 @@ pub struct PayloadEstimator {
     xr: [[f64; ORDER]; MAX_DRIVES],
     /// Filter states of the centripetal drives.
     xc: [[f64; ORDER]; CONVECTIVE],
+    /// Vertical mounting: the pots whose summed angles are the links' absolute angles, and the
+    /// filter states of cos of those angles (gravity's static strain, fitted).
+    pots: [usize; MAX_GRAVITY],
+    ng: usize,
+    xg: [[f64; ORDER]; MAX_GRAVITY],
+    /// Samples since the fit was last excited, and how many make a rest (gravity only).
+    rest: u32,
+    rest_min: u32,
     /// The elbow's travel since the start, integrated from its tacho (not the pot, whose noise
     /// would forget data at rest), and its value at the latest excited sample.
     travel: f64,
@@ -160,6 +173,11 @@ impl PayloadEstimator {
             xs: [0.0; ORDER],
             xr: [[0.0; ORDER]; MAX_DRIVES],
             xc: [[0.0; ORDER]; CONVECTIVE],
+            pots: [0; MAX_GRAVITY],
+            ng: 0,
+            xg: [[0.0; ORDER]; MAX_GRAVITY],
+            rest: 0,
+            rest_min: (GRAVITY_REST_S / ts).ceil() as u32,
             travel: 0.0,
             travel_fit: 0.0,
             ts,
@@ -175,6 +193,30 @@ impl PayloadEstimator {
             excited: false,
             scheduled: p.start,
         }
+    }
+
+    /// The estimator of a (validated) artifact, with gravity regressors when its arm bends under
+    /// gravity ([`bends_under_gravity`]); None without an estimator (allocates).
+    pub fn for_artifact(a: &Artifact) -> Option<PayloadEstimator> {
+        let p = a.payload_estimator.as_ref()?;
+        let e = PayloadEstimator::new(p, a.ts);
+        Some(if bends_under_gravity(a) {
+            e.with_gravity(&a.joint_angle_measurement)
+        } else {
+            e
+        })
+    }
+
+    /// The same estimator fitting gravity's static strain as well: the bending moment of the
+    /// links' and the payload's weight at the gauge is Σ_k α_k·cos(θ_1 + … + θ_k), the absolute
+    /// link angles summed from the joint angle measurements `pots` (the first [`MAX_GRAVITY`]),
+    /// α_k unknown (the payload's weight is in them). A fresh fit (call before the first step).
+    pub fn with_gravity(mut self, pots: &[usize]) -> PayloadEstimator {
+        self.ng = pots.len().min(MAX_GRAVITY);
+        self.pots[..self.ng].copy_from_slice(&pots[..self.ng]);
+        let n = self.rls.theta().len() + self.ng;
+        self.rls = Rls::new(n, &self.theta0, self.rls.p0());
+        self
     }
 
     /// One sample of (checked, finite) measurements `y`; returns the payload for the schedule.
@@ -207,6 +249,17 @@ impl PayloadEstimator {
             for (x, v) in self.xc.iter_mut().zip(c) {
                 *x = Svf::rest(v);
             }
+            let g = self.gravity(y);
+            for (x, v) in self.xg.iter_mut().zip(g).take(self.ng) {
+                *x = Svf::rest(v);
+            }
+            if self.ng > 0 {
+                // Under gravity the gauge starts far from zero strain: start the fit in balance
+                // with it (c = a0·s at rest) rather than at c = 0, whose error of hundreds of
+                // µstrain would dominate the first updates and the error variance.
+                self.theta0[2] = self.theta0[0] * self.shape(y) * s;
+                self.rls.reset(&self.theta0);
+            }
             self.started = true;
         }
         self.svf.step(&mut self.xs, s);
@@ -221,6 +274,61 @@ impl PayloadEstimator {
                 self.svf.step(x, v);
             }
         }
+        let g = self.gravity(y);
+        for k in 0..self.ng {
+            self.svf.step(&mut self.xg[k], g[k]);
+        }
+    }
+
+    /// cos of the links' absolute angles (θ_1, θ_1 + θ_2) from the pots: the shape of gravity's
+    /// bending moment at the gauge (zero without gravity regressors).
+    fn gravity(&self, y: &[f64]) -> [f64; MAX_GRAVITY] {
+        let mut out = [0.0; MAX_GRAVITY];
+        let mut angle = 0.0;
+        for k in 0..self.ng {
+            angle += y[self.pots[k]];
+            out[k] = angle.cos();
+        }
+        out
+    }
+
+    /// Under gravity, a fresh fit for a new move after a rest: the static strain the fit must
+    /// balance (c + Σ α_k·cos) is large and changes with the payload and the angles, and what
+    /// the previous excitation left in θ (a payload change at rest, the arm settling into its
+    /// sag) biased the next move's fit by up to 35 % (1DOF vertical, 0.15 kg). Starts from the
+    /// scheduled payload's ω², in balance with the present strain (c = a0·s, α = 0).
+    fn restart(&mut self, g: f64) {
+        let np = self.table_payload.len();
+        let w2 = omega2_at(&self.row[..np], &self.table_payload, self.scheduled);
+        let a0 = w2 / (g * self.omega2_ref);
+        let mut theta0 = self.theta0;
+        theta0[0] = a0;
+        theta0[1] = 2.0 * ZETA0 * a0.max(0.0).sqrt();
+        theta0[2] = a0 * g * self.xs[0];
+        self.rls.reset(&theta0);
+    }
+
+    /// g(θ_b2) of the row in `self.row`.
+    fn shape_of_row(&self) -> f64 {
+        let np = self.table_payload.len();
+        omega2_at(&self.row[..np], &self.table_payload, self.shape_payload) / self.shape_norm
+    }
+
+    /// g(θ_b2) at the elbow angle of `y` (1 without a θ_b2 axis).
+    fn shape(&mut self, y: &[f64]) -> f64 {
+        if self.table_theta.is_empty() {
+            return 1.0;
+        }
+        let np = self.table_payload.len();
+        let theta = y[self.theta_measurement];
+        table_row(
+            &self.table_omega2,
+            np,
+            &self.table_theta,
+            theta,
+            &mut self.row[..np],
+        );
+        self.shape_of_row()
     }
 
     /// The centripetal drives of an elbow, normalised: sin θ_b2·Ω² and sin θ_b2·θ̇_1², rates by
@@ -265,13 +373,23 @@ impl PayloadEstimator {
             theta,
             &mut self.row[..np],
         );
-        let row = &self.row[..np];
         // The fitted a0 = κ·g(θ_b2): κ stays constant while the elbow moves within the memory
         // (the table's shape over θ_b2 at the start payload; the same for every payload within
         // ~8 % on the 2DOF rig), and the mass is read at the current angle.
-        let g = omega2_at(row, &self.table_payload, self.shape_payload) / self.shape_norm;
+        let g = self.shape_of_row();
         let amp = self.strain_ref * (self.xs[1] * self.xs[1] + self.xs[2] * self.xs[2]).sqrt();
         self.excited = amp >= self.excitation_min;
+        // A fit without confidence has nothing worth keeping after even a short rest.
+        let rested = self.rest >= self.rest_min
+            || (self.rest >= self.rest_min / 5 && self.confidence < self.conf_min);
+        if self.ng > 0 && self.excited && rested {
+            self.restart(g);
+        }
+        self.rest = if self.excited {
+            0
+        } else {
+            self.rest.saturating_add(1)
+        };
         if self.excited {
             let mut phi = [0.0; MAX_PARAMS];
             phi[0] = -g * self.xs[0];
@@ -286,6 +404,10 @@ impl PayloadEstimator {
                 };
             }
             let mut forgetting = self.forgetting;
+            let ng0 = 3 + self.nd + if self.convective { CONVECTIVE } else { 0 };
+            for k in 0..self.ng {
+                phi[ng0 + k] = self.xg[k][0];
+            }
             if self.convective {
                 for (k, x) in self.xc.iter().enumerate() {
                     phi[3 + self.nd + k] = x[0];
@@ -300,6 +422,7 @@ impl PayloadEstimator {
                 self.rls.reset(&self.theta0);
             }
         }
+        let row = &self.row[..np];
         let omega2 = self.rls.theta()[0] * g * self.omega2_ref;
         let (kg, slope) = payload_at(row, &self.table_payload, omega2);
         let (lo, hi) = (row[np - 1], row[0]);
@@ -334,10 +457,34 @@ impl PayloadEstimator {
         self.scheduled
     }
 
+    /// The fit's weighted variance of its prediction errors (normalised units): how well the
+    /// model explains the strain.
+    pub fn fit_error_variance(&self) -> f64 {
+        self.rls.error_variance()
+    }
+
+    /// Whether gravity's static strain is fitted ([`PayloadEstimator::with_gravity`]).
+    pub fn fits_gravity(&self) -> bool {
+        self.ng > 0
+    }
+
     /// The fitted ω₁² of the latest step at θ_b2 = 0, rad²/s².
     pub fn omega2(&self) -> f64 {
         self.rls.theta()[0] * self.omega2_ref
     }
+}
+
+/// Whether the arm of `a` bends under gravity (vertical mounting): the schedule's operating
+/// points carry a static strain at the estimator's gauge above its excitation threshold (with
+/// horizontal mounting it is zero at every point). Derived from the operating points' y0, so
+/// that ctl.bin needs no mounting field.
+pub fn bends_under_gravity(a: &Artifact) -> bool {
+    let Some(p) = a.payload_estimator.as_ref() else {
+        return false;
+    };
+    a.points
+        .iter()
+        .any(|pt| pt.y0.get(p.strain).is_some_and(|s| s.abs() > p.excitation_min))
 }
 
 /// The table's row of ω² over the payloads at elbow angle `theta` (linear interpolation between

@@ -1,7 +1,7 @@
 //! Recursive least squares with forgetting in fixed-size arrays (no allocation, bounded work).
 
 /// Most parameters the fit can carry.
-pub const MAX_PARAMS: usize = 10;
+pub const MAX_PARAMS: usize = 12;
 
 /// θ̂ minimising Σ λ^(k−i)·(z_i − φ_iᵀθ)² with covariance P, the first `n` of `MAX_PARAMS`.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +105,11 @@ impl Rls {
     /// P[i][i]·σ_e²: the variance of parameter i under the fit's own error level.
     pub fn variance(&self, i: usize) -> f64 {
         self.p[i][i] * self.var_e
+    }
+
+    /// The bound (and start) of P's diagonal.
+    pub fn p0(&self) -> f64 {
+        self.p0
     }
 
     pub fn updates(&self) -> u64 {

@@ -114,10 +114,7 @@ impl Controller {
             pinvs.extend(linalg::pinv(&pt.c_m.data, d.p, d.n));
         }
         let len = sched.layout.len;
-        let payload_est = a
-            .payload_estimator
-            .as_ref()
-            .map(|p| PayloadEstimator::new(p, a.ts));
+        let payload_est = PayloadEstimator::for_artifact(a);
         let payload = match &payload_est {
             Some(e) => e.scheduled(),
             None => a
