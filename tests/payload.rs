@@ -372,106 +372,156 @@ fn measurements(c: &Case, r: &Run) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn probe(c: &Case, spec: &str) {
-    let ctx = ctl::ReferenceContext::from_artifact(&c.art);
+/// The scheduled payload never moves away from the truth outside ±10 % of it: every change
+/// (made only with confidence ≥ conf_min) lands within 10 % or closer to the truth than before.
+fn check_schedule_never_misled(c: &Case, spec: &str, r: &Run, truth: f64) {
+    let sched = r.column("sched_payload").unwrap();
+    for (k, w) in sched.windows(2).enumerate() {
+        let (before, after) = ((w[0] - truth).abs(), (w[1] - truth).abs());
+        assert!(
+            w[1] == w[0] || after <= 0.1 * truth + 1e-9 || after < before,
+            "{} {spec}, {truth} kg: the schedule moved from {} to {} kg at {} s",
+            c.rig_file,
+            w[0],
+            w[1],
+            r.time()[k + 1]
+        );
+    }
+}
+
+/// Vertical rigs, `spec` (a reference per joint) at 0.3 / 0.6 / 0.9 × the maximum: the estimate
+/// within 10 % within 3 s of the move (at 0.5 s) and staying there to 5 s; the schedule never
+/// misled. Returns (truth, run) per payload.
+fn check_vertical(c: &Case, spec: &str) -> Vec<(f64, Run)> {
+    assert!(
+        ctl::payload::bends_under_gravity(&c.art),
+        "{}: the artifact's operating points carry gravity's static strain",
+        c.rig_file
+    );
     let rig = model::load_rig(&config(c.rig_file)).unwrap();
+    let ctx = ctl::ReferenceContext::from_artifact(&c.art);
+    let mut out = Vec::new();
     for frac in [0.3, 0.6, 0.9] {
         let truth = frac * payload_max(c);
         let r = ctl::Reference::parse(spec, &ctx).unwrap();
         let (run, summary) = simulate_to_run(&rig, &c.art, r, &sim(5.0, truth, None)).unwrap();
-        assert_eq!(summary.faults, 0);
+        assert_eq!(summary.faults, 0, "{}: the controller faulted", c.rig_file);
+        let from = within_10pct_from(&run, truth);
         let last = |name: &str| *run.column(name).unwrap().last().unwrap();
-        let est = run.column("payload_est").unwrap();
-        let conf = run.column("payload_conf").unwrap();
-        let sched = run.column("sched_payload").unwrap();
-        let worst_sched = sched
-            .iter()
-            .zip(conf)
-            .map(|(s, _)| (s - truth).abs() / truth)
-            .fold(0.0, f64::max);
         eprintln!(
-            "{} {spec}, truth {truth:.3}: within 10 % from {:?} s, final {:.4} ({:+.1} %, conf {:.2}), sched {:.4}, worst sched err {:.1} %",
+            "{} {spec}, truth {truth:.3} kg: within 10 % from {from:?} s, final {:.4} kg ({:+.1} %, conf {:.2}), scheduled {:.4} kg",
             c.rig_file,
-            within_10pct_from(&run, truth),
             last("payload_est"),
-            100.0 * (est[est.len() - 1] / truth - 1.0),
+            100.0 * (last("payload_est") / truth - 1.0),
             last("payload_conf"),
-            last("sched_payload"),
-            100.0 * worst_sched
+            last("sched_payload")
         );
-        let ys = measurements(c, &run);
-        let p = c.art.payload_estimator.as_ref().unwrap();
-        let np = p.table_payload.len();
-        let mut row = vec![0.0; np];
-        let th2 = ys.last().unwrap()[p.theta_measurement];
-        ctl::payload::table_row(&p.table_omega2, np, &p.table_theta, if p.table_theta.is_empty() { 0.0 } else { th2 }, &mut row);
-        let w2_true = ctl::payload::omega2_at(&row, &p.table_payload, truth);
-        let k0 = run.time().iter().position(|&t| t >= 0.45).unwrap();
-        for (memory, from) in [(None, 0), (None, k0), (Some(1.0), k0)] {
-            for gravity in [false, true] {
-                let mut q = p.clone();
-                if let Some(f) = memory {
-                    q.forgetting = f;
-                }
-                let mut e = ctl::payload::PayloadEstimator::new(&q, c.art.ts);
-                if gravity {
-                    e = e.with_gravity(&c.art.joint_angle_measurement);
-                }
-                let (mut sum, mut n) = (0.0, 0);
-                let dump = std::env::var("PROBE_DUMP").is_ok() && memory.is_none() && from == 0;
-                let lam = q.forgetting;
-                let mut prev = 0.0;
-                let mut win = [0.0f64; 50];
-                let mut wn = [0usize; 50];
-                for (k, y) in ys[from..].iter().enumerate() {
-                    e.step(y, None);
-                    if e.excited() && e.fit_error_variance() != prev {
-                        let e2 = (e.fit_error_variance() - lam * prev) / (1.0 - lam);
-                        win[(k / 100).min(49)] += e2;
-                        wn[(k / 100).min(49)] += 1;
-                    }
-                    prev = e.fit_error_variance();
-                    if dump && gravity && k % 20 == 0 && run.time()[k] < 1.4 {
-                        eprintln!("     t {:.2} s {:.1} th {:.3} exc {} w2 {:.1} conf {:.2}", run.time()[k], y[p.strain], y[0], e.excited(), e.omega2(), e.confidence());
-                    }
-                    if e.excited() {
-                        sum += e.fit_error_variance();
-                        n += 1;
-                    }
-                }
-                if dump {
-                    let w: Vec<String> = win.iter().zip(&wn).take(20).map(|(a, &b)| format!("{:.1}", if b > 0 { (a / b as f64).sqrt() } else { 0.0 })).collect();
-                    eprintln!("    rms e per 0.1 s: {}", w.join(" "));
-                }
-                eprintln!(
-                    "   replay from {:.2} s memory {} gravity {gravity}: final {:.4} ({:+.1} %, conf {:.2}), omega2(θb2=0) {:.1} (table at truth, final θb2: {:.1}), mean var {:.3e} over {n}",
-                    run.time()[from],
-                    if memory.is_some() { "batch" } else { "0.15 s" },
-                    e.estimate(),
-                    100.0 * (e.estimate() / truth - 1.0),
-                    e.confidence(),
-                    e.omega2(),
-                    w2_true,
-                    sum / n.max(1) as f64
-                );
+        assert!(
+            from.is_some_and(|t| t <= 3.5),
+            "{} {spec}, {truth} kg: estimate within 10 % only from {from:?} s",
+            c.rig_file
+        );
+        check_schedule_never_misled(c, spec, &run, truth);
+        let sched = run.column("sched_payload").unwrap();
+        let (lo, hi) = sched
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        eprintln!("   scheduled within [{lo:.4}, {hi:.4}] kg");
+        out.push((truth, run));
+    }
+    out
+}
+
+/// 1DOF vertical, the standard step. Replayed over the same runs, the estimator without the
+/// gravity regressors (the horizontal rigs' fit) explains the strain far worse: its error
+/// variance is dominated by the static strain it cannot follow.
+#[test]
+fn vertical_estimate_within_10_percent_within_3_s_of_a_step_1dof() {
+    let c = one_dof_vertical();
+    let p = c.art.payload_estimator.as_ref().unwrap();
+    for (truth, run) in check_vertical(c, "step:0.5@0.5") {
+        let mut var = [0.0; 2];
+        for (i, gravity) in [false, true].into_iter().enumerate() {
+            let mut e = ctl::payload::PayloadEstimator::new(p, c.art.ts);
+            if gravity {
+                e = e.with_gravity(&c.art.joint_angle_measurement);
             }
+            let mut n = 0;
+            for y in measurements(c, &run) {
+                e.step(&y, None);
+                if e.excited() {
+                    var[i] += e.fit_error_variance();
+                    n += 1;
+                }
+            }
+            var[i] /= f64::from(n.max(1));
+            eprintln!(
+                "   replay, gravity regressors {gravity}: final {:.4} kg ({:+.1} %), mean fit error variance {:.3}",
+                e.estimate(),
+                100.0 * (e.estimate() / truth - 1.0),
+                var[i]
+            );
         }
+        assert!(
+            var[1] < 0.1 * var[0],
+            "{truth} kg: fit error variances {var:?}"
+        );
     }
 }
 
+/// 2DOF vertical, the standard step of both joints. (The shoulder or the elbow alone at
+/// 0.075 kg come out up to ~10 % off, with confidence: not asserted, see docs/payload.md.)
 #[test]
-fn probe_vertical() {
-    if std::env::var("PROBE_1").is_ok() {
-        probe(one_dof_vertical(), "step:0.5@0.5");
-        return;
+fn vertical_estimate_within_10_percent_within_3_s_of_a_step_2dof() {
+    check_vertical(two_dof_vertical(), "step:0.5@0.5|step:0.5@0.5");
+}
+
+/// Vertical, the cheap variant: converge on the step, then stand still for 15 s under gravity
+/// with the sensors' noise.
+fn check_standstill_vertical(c: &Case) {
+    let truth = 0.6 * payload_max(c);
+    let spec = vec!["step:0.5@0.5"; c.joints].join("|");
+    let (r, _) = run(c, "step:0.5@0.5", &sim(20.0, truth, None));
+    let (t, est) = (r.time(), r.column("payload_est").unwrap());
+    let sched = r.column("sched_payload").unwrap();
+    let k5 = t.iter().position(|&x| x >= 5.0).unwrap();
+    let drift = |v: &[f64]| {
+        v[k5..]
+            .iter()
+            .map(|e| (e - v[k5]).abs())
+            .fold(0.0, f64::max)
+    };
+    let range = payload_max(c);
+    eprintln!(
+        "{}: standstill 15 s drift of the estimate {:.2e} kg, of the schedule {:.2e} kg (range {range}), scheduled {:.4} kg",
+        c.rig_file,
+        drift(est),
+        drift(sched),
+        sched[k5]
+    );
+    assert!(drift(est) < 0.02 * range && drift(sched) < 0.02 * range);
+    check_schedule_never_misled(c, &spec, &r, truth);
+}
+
+#[test]
+fn vertical_no_drift_at_standstill_1dof() {
+    check_standstill_vertical(one_dof_vertical());
+}
+
+#[test]
+fn vertical_no_drift_at_standstill_2dof() {
+    check_standstill_vertical(two_dof_vertical());
+}
+
+/// The horizontal rigs' artifacts carry no static strain: their fit is the one without gravity
+/// regressors (unchanged).
+#[test]
+fn horizontal_artifacts_fit_no_gravity() {
+    for c in [one_dof(), two_dof()] {
+        assert!(!ctl::payload::bends_under_gravity(&c.art), "{}", c.rig_file);
+        let e = ctl::payload::PayloadEstimator::for_artifact(&c.art).unwrap();
+        assert!(!e.fits_gravity());
     }
-    if std::env::var("PROBE_H").is_ok() {
-        probe(one_dof(), "step:0.5@0.5");
-        probe(two_dof(), "step:0.5@0.5|step:0.5@0.5");
-        return;
-    }
-    probe(one_dof_vertical(), "step:0.5@0.5");
-    for spec in ["step:0.5@0.5|step:0.5@0.5", "step:0.5@0.5|step:0@0.5", "step:0@0.5|step:0.5@0.5"] {
-        probe(two_dof_vertical(), spec);
-    }
+    let e = ctl::payload::PayloadEstimator::for_artifact(&two_dof_vertical().art).unwrap();
+    assert!(e.fits_gravity());
 }

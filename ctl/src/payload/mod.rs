@@ -68,6 +68,17 @@ pub const ANGLE_MEMORY: f64 = 0.5;
 /// Rest (s) after which, under gravity, the next excitation starts a fresh fit
 /// ([`PayloadEstimator::with_gravity`]); a fifth of it when the fit has no confidence.
 pub const GRAVITY_REST_S: f64 = 0.1;
+/// Joint rate, fraction of rate_ref, from which a joint moves fast: under gravity the fit has
+/// no confidence then ([`PayloadEstimator::with_gravity`]).
+pub const MOVE_RATE: f64 = 0.25;
+/// Memories of excitation a fresh fit under gravity runs before it claims any confidence: its
+/// error variance, from a few samples in balance with the strain, is not yet a measure of the
+/// fit (a 2DOF step at 0.075 kg read −22 % with confidence 0.57 one sample after the restart).
+pub const GRAVITY_SETTLE: f64 = 1.0;
+/// Fraction of the gauge's range at either end within which its reading counts as clipped.
+pub const CLIP_MARGIN: f64 = 0.005;
+/// Filter time constants (1/bandwidth) the fit stays held after a clipped reading.
+pub const CLIP_HOLD: f64 = 8.0;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -115,6 +126,17 @@ pub struct PayloadEstimator {
     /// Samples since the fit was last excited, and how many make a rest (gravity only).
     rest: u32,
     rest_min: u32,
+    /// Every joint slower than [`MOVE_RATE`] × rate_ref in the latest sample.
+    slow: bool,
+    /// The fitted gauge's usable range (its ADC's, less a margin): a clipped strain, and the
+    /// filter's memory of it, is no data. Samples left to hold the fit after a clip.
+    strain_lo: f64,
+    strain_hi: f64,
+    clip_hold: u32,
+    clip_left: u32,
+    /// Excited samples a fresh fit still has to see before it has a confidence, and how many.
+    fresh: u32,
+    settle: u32,
     /// The elbow's travel since the start, integrated from its tacho (not the pot, whose noise
     /// would forget data at rest), and its value at the latest excited sample.
     travel: f64,
@@ -178,6 +200,13 @@ impl PayloadEstimator {
             xg: [[0.0; ORDER]; MAX_GRAVITY],
             rest: 0,
             rest_min: (GRAVITY_REST_S / ts).ceil() as u32,
+            strain_lo: f64::NEG_INFINITY,
+            strain_hi: f64::INFINITY,
+            clip_hold: (CLIP_HOLD / (p.filter_bandwidth * ts)).ceil() as u32,
+            clip_left: 0,
+            fresh: 0,
+            slow: true,
+            settle: (GRAVITY_SETTLE / (1.0 - p.forgetting).max(1e-6)).ceil() as u32,
             travel: 0.0,
             travel_fit: 0.0,
             ts,
@@ -199,12 +228,24 @@ impl PayloadEstimator {
     /// gravity ([`bends_under_gravity`]); None without an estimator (allocates).
     pub fn for_artifact(a: &Artifact) -> Option<PayloadEstimator> {
         let p = a.payload_estimator.as_ref()?;
-        let e = PayloadEstimator::new(p, a.ts);
+        let k = p.strain;
+        let e = PayloadEstimator::new(p, a.ts).with_range(a.limits.y_min[k], a.limits.y_max[k]);
         Some(if bends_under_gravity(a) {
             e.with_gravity(&a.joint_angle_measurement)
         } else {
             e
         })
+    }
+
+    /// The same estimator holding its fit while the gauge reads within [`CLIP_MARGIN`] of the
+    /// ends of its range `lo..hi` (clipped: under gravity the static strain takes the 2DOF
+    /// rig's link-1 gauge to its −1000 µstrain limit during a step at 0.225 kg) and for
+    /// [`CLIP_HOLD`] filter time constants after.
+    pub fn with_range(mut self, lo: f64, hi: f64) -> PayloadEstimator {
+        let margin = CLIP_MARGIN * (hi - lo);
+        self.strain_lo = lo + margin;
+        self.strain_hi = hi - margin;
+        self
     }
 
     /// The same estimator fitting gravity's static strain as well: the bending moment of the
@@ -259,6 +300,7 @@ impl PayloadEstimator {
                 // µstrain would dominate the first updates and the error variance.
                 self.theta0[2] = self.theta0[0] * self.shape(y) * s;
                 self.rls.reset(&self.theta0);
+                self.fresh = self.settle;
             }
             self.started = true;
         }
@@ -292,6 +334,13 @@ impl PayloadEstimator {
         out
     }
 
+    /// Whether every joint is slower than [`MOVE_RATE`] × rate_ref.
+    fn joints_slow(&self, y: &[f64]) -> bool {
+        self.drives[..self.nr]
+            .iter()
+            .all(|&k| y[k].abs() < MOVE_RATE * self.rate_ref)
+    }
+
     /// Under gravity, a fresh fit for a new move after a rest: the static strain the fit must
     /// balance (c + Σ α_k·cos) is large and changes with the payload and the angles, and what
     /// the previous excitation left in θ (a payload change at rest, the arm settling into its
@@ -306,6 +355,7 @@ impl PayloadEstimator {
         theta0[1] = 2.0 * ZETA0 * a0.max(0.0).sqrt();
         theta0[2] = a0 * g * self.xs[0];
         self.rls.reset(&theta0);
+        self.fresh = self.settle;
     }
 
     /// g(θ_b2) of the row in `self.row`.
@@ -378,13 +428,20 @@ impl PayloadEstimator {
         // ~8 % on the 2DOF rig), and the mass is read at the current angle.
         let g = self.shape_of_row();
         let amp = self.strain_ref * (self.xs[1] * self.xs[1] + self.xs[2] * self.xs[2]).sqrt();
-        self.excited = amp >= self.excitation_min;
+        let raw = y[self.strain];
+        if raw <= self.strain_lo || raw >= self.strain_hi {
+            self.clip_left = self.clip_hold;
+        } else {
+            self.clip_left = self.clip_left.saturating_sub(1);
+        }
+        self.excited = amp >= self.excitation_min && self.clip_left == 0;
         // A fit without confidence has nothing worth keeping after even a short rest.
         let rested = self.rest >= self.rest_min
             || (self.rest >= self.rest_min / 5 && self.confidence < self.conf_min);
         if self.ng > 0 && self.excited && rested {
             self.restart(g);
         }
+        self.slow = self.joints_slow(y);
         self.rest = if self.excited {
             0
         } else {
@@ -406,7 +463,9 @@ impl PayloadEstimator {
             let mut forgetting = self.forgetting;
             let ng0 = 3 + self.nd + if self.convective { CONVECTIVE } else { 0 };
             for k in 0..self.ng {
-                phi[ng0 + k] = self.xg[k][0];
+                // Gravity's moment over the mode's mass: scaled with a0 = κ·g(θ_b2) like the
+                // strain it holds.
+                phi[ng0 + k] = g * self.xg[k][0];
             }
             if self.convective {
                 for (k, x) in self.xc.iter().enumerate() {
@@ -417,6 +476,7 @@ impl PayloadEstimator {
             }
             let z = self.xs[2] - self.softening(y) * self.xs[0];
             self.rls.update(&phi, z, forgetting);
+            self.fresh = self.fresh.saturating_sub(1);
             if !self.rls.is_finite() {
                 // Overflow on absurd data: start the fit again rather than carry NaN.
                 self.rls.reset(&self.theta0);
@@ -431,7 +491,16 @@ impl PayloadEstimator {
         if self.rls.updates() > 0 && plausible {
             let sigma = slope.abs() * self.rls.variance(0).max(0.0).sqrt() * g * self.omega2_ref;
             self.estimate = kg;
-            self.confidence = 1.0 / (1.0 + (sigma / self.sigma_ok).powi(2));
+            // Under gravity only the ringing at the end of a move (every joint slow) is
+            // trusted: while the joints move fast, the static strain's terms (their angles
+            // changing) trade off against the stiffness within the memory, and the 2DOF fit
+            // read up to −40 % with confidence 0.7 during a 0.5 rad step.
+            let trusted = self.fresh == 0 && (self.ng == 0 || self.slow);
+            self.confidence = if trusted {
+                1.0 / (1.0 + (sigma / self.sigma_ok).powi(2))
+            } else {
+                0.0
+            };
         } else {
             self.confidence = 0.0;
         }
@@ -482,9 +551,11 @@ pub fn bends_under_gravity(a: &Artifact) -> bool {
     let Some(p) = a.payload_estimator.as_ref() else {
         return false;
     };
-    a.points
-        .iter()
-        .any(|pt| pt.y0.get(p.strain).is_some_and(|s| s.abs() > p.excitation_min))
+    a.points.iter().any(|pt| {
+        pt.y0
+            .get(p.strain)
+            .is_some_and(|s| s.abs() > p.excitation_min)
+    })
 }
 
 /// The table's row of ω² over the payloads at elbow angle `theta` (linear interpolation between
