@@ -469,8 +469,9 @@ fn vertical_estimate_within_10_percent_within_3_s_of_a_step_1dof() {
     }
 }
 
-/// 2DOF vertical, the standard step of both joints. (The shoulder or the elbow alone at
-/// 0.075 kg come out up to ~10 % off, with confidence: not asserted, see docs/payload.md.)
+/// 2DOF vertical, the standard step of both joints. (Not met, not asserted: the shoulder alone
+/// at 0.075 kg takes the schedule to +10.03 % for a moment; the elbow alone at 0.075 kg ends
+/// −11 % with confidence and the schedule follows it to −15 %; docs/payload.md.)
 #[test]
 fn vertical_estimate_within_10_percent_within_3_s_of_a_step_2dof() {
     check_vertical(two_dof_vertical(), "step:0.5@0.5|step:0.5@0.5");

@@ -335,6 +335,16 @@ fn main() {
             k = (k + 1) & 1023;
             black_box(est.step(black_box(&with.ys[k]), None));
         });
+        // Vertical mounting: the same with gravity's regressors (cos of each link's absolute
+        // angle from the pots, measurements 0..joints).
+        let pots: Vec<usize> = (0..plain.artifact.joint_angle_measurement.len()).collect();
+        let mut est_g =
+            ctl::payload::PayloadEstimator::new(p, with.artifact.ts).with_gravity(&pots);
+        let mut kg = 0usize;
+        let alone_g = cpu_ns(|| {
+            kg = (kg + 1) & 1023;
+            black_box(est_g.step(black_box(&with.ys[kg]), None));
+        });
         let mut ctl = Controller::new(&plain.artifact).unwrap();
         let d = ctl.dims();
         let (r, mut u) = (vec![0.1; d.c], vec![0.0; d.m]);
@@ -344,11 +354,12 @@ fn main() {
             ctl.set_payload(0.0004 * k2 as f64).unwrap();
             ctl.step(black_box(&plain.ys[k2]), &r, &mut u).unwrap();
         });
-        if let (Some(a), Some(s)) = (alone, step) {
+        if let (Some(a), Some(ag), Some(s)) = (alone, alone_g, step) {
             println!(
-                "{:<14} estimator alone: {a:.0} ns CPU, plain step moving {s:.0} ns: +{:.0} %",
+                "{:<14} estimator alone: {a:.0} ns CPU (with gravity regressors {ag:.0} ns), plain step moving {s:.0} ns: +{:.0} % (+{:.0} %)",
                 with.name,
-                100.0 * a / s
+                100.0 * a / s,
+                100.0 * ag / s
             );
         }
     }

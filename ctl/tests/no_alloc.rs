@@ -231,3 +231,58 @@ fn step_with_the_payload_estimator_allocates_nothing() {
     assert!(excited > 2000, "the fit ran ({excited} excited samples)");
     assert!(c.payload_estimate().is_finite() && c.payload().is_finite());
 }
+
+/// The same under gravity (the operating points carry a static strain at the gauge, so the fit
+/// carries the cos regressors of the links' angles), with rests that start fresh fits and
+/// clipped strain readings in between: no allocation either.
+#[test]
+fn step_with_the_gravity_estimator_allocates_nothing() {
+    let est = ctl::testing::payload_estimation(
+        6,
+        &[2, 3],
+        &[0.0, 0.1, 0.25, 0.5],
+        &[1800.0, 900.0, 500.0, 250.0],
+        0.01,
+    );
+    let mut a = ArtifactBuilder::new(16, 2, 8, 2)
+        .axis(AxisVar::Theta1, &[-1.0, 1.0])
+        .axis(AxisVar::Payload, &[0.0, 0.25, 0.5])
+        .payload_estimator(est)
+        .build();
+    for pt in &mut a.points {
+        pt.y0[6] = -0.5;
+    }
+    a.limits.y_min[6] = -1.5;
+    a.limits.y_max[6] = 1.5;
+    assert!(ctl::payload::bends_under_gravity(&a));
+    let mut c = Controller::new(&a).unwrap();
+    assert!(c.payload_estimator().unwrap().fits_gravity());
+    let mut rng = Rng(9);
+    let ys: Vec<[f64; 8]> = (0..3000)
+        .map(|k| {
+            let mut y = [0.0; 8];
+            // Rests of 0.3 s every second (constant readings), a clipped gauge now and then.
+            if k % 100 < 70 {
+                for v in &mut y {
+                    *v = rng.uniform(-1.0, 1.0);
+                }
+            }
+            if k % 250 == 0 {
+                y[6] = 1.5;
+            }
+            y
+        })
+        .collect();
+    let (excited, n) = counted(|| {
+        let mut u = [0.0; 2];
+        let mut excited = 0;
+        for y in &ys {
+            c.step(y, &[0.0, 0.0], &mut u).unwrap();
+            excited += usize::from(c.payload_estimator().unwrap().excited());
+        }
+        excited
+    });
+    assert_eq!(n, 0, "{n} allocations in 3000 steps");
+    assert!(excited > 500, "the fit ran ({excited} excited samples)");
+    assert!(c.payload_estimate().is_finite() && c.payload().is_finite());
+}

@@ -38,10 +38,19 @@
 //! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, and only
 //! while the confidence is at least `conf_min`; an operator override fixes it instead.
 //!
-//! Per sample: 1 + (drive count, + 2 with an elbow) filter steps (4×4), one RLS update of ≤ 10
-//! parameters and one
-//! table row (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond
-//! the table's fixed size.
+//! **Vertical mounting** ([`PayloadEstimator::for_artifact`] finds it from the operating points'
+//! static strain, [`bends_under_gravity`]): gravity's bending moment at the gauge,
+//! Σ_k α_k·cos(θ_1 + … + θ_k) from the links' (and the payload's) weight, changes with the
+//! absolute link angles during a move; the fit carries F·cos of each angle (pots) as regressors
+//! with unknown α_k (scaled by g(θ_b2) like the stiffness term), starts in balance with the
+//! static strain (c = a0·s), starts afresh after a rest (the arm settling, a payload change at
+//! rest), and has no confidence while the joints move fast, for a memory after a fresh start,
+//! and while (and shortly after) the gauge reads at the end of its range. See docs/payload.md.
+//!
+//! Per sample: 1 + (drive count, + 2 with an elbow, + 1 per link under gravity) filter steps
+//! (4×4), one RLS update of ≤ 12 parameters (2DOF: 7, vertical 9) and one table row
+//! (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond the
+//! table's fixed size.
 
 mod check;
 pub mod rls;
@@ -317,8 +326,8 @@ impl PayloadEstimator {
             }
         }
         let g = self.gravity(y);
-        for k in 0..self.ng {
-            self.svf.step(&mut self.xg[k], g[k]);
+        for (x, v) in self.xg.iter_mut().zip(g).take(self.ng) {
+            self.svf.step(x, v);
         }
     }
 
@@ -637,5 +646,97 @@ mod tests {
         assert_eq!(out, [200.0, 20.0]);
         table_row(&table[..2], 2, &[], 0.7, &mut out);
         assert_eq!(out, [400.0, 100.0]);
+    }
+
+    /// A 1DOF arm under gravity, synthesised from the model the fit assumes: the strain obeys
+    /// s̈ + 2ζω·ṡ + ω²·(s − S·cos θ) = b·θ̈ (static strain S·cos θ of the link's weight) during
+    /// a 0.8 rad move. With the gravity regressor the fit reads the payload of ω² from the
+    /// table, and it holds while the strain is clipped.
+    #[test]
+    fn gravity_fit_reads_the_table_and_holds_on_clipped_strain() {
+        let ts = 1e-3;
+        let (kg, w2) = ([0.0, 0.1, 0.2, 0.3], [400.0, 300.0, 225.0, 180.0]);
+        let mut p = crate::testing::payload_estimation(2, &[1], &kg, &w2, ts);
+        p.forgetting = 1.0 - ts / 0.15;
+        let (w, zeta, big_s, b) = (300.0f64.sqrt(), 0.02, -300.0, -50.0);
+        let theta = |t: f64| {
+            let u = ((t - 0.5) / 0.5).clamp(0.0, 1.0);
+            let pi = std::f64::consts::PI;
+            let th = 0.4 * (1.0 - (pi * u).cos());
+            let rate = if u > 0.0 && u < 1.0 {
+                0.8 * pi * (pi * u).sin()
+            } else {
+                0.0
+            };
+            let acc = if u > 0.0 && u < 1.0 {
+                1.6 * pi * pi * (pi * u).cos()
+            } else {
+                0.0
+            };
+            (th, rate, acc)
+        };
+        let f = |t: f64, x: [f64; 2]| {
+            let (th, _, acc) = theta(t);
+            [
+                x[1],
+                b * acc - 2.0 * zeta * w * x[1] - w * w * (x[0] - big_s * th.cos()),
+            ]
+        };
+        let mut x = [big_s, 0.0];
+        let mut ys = Vec::new();
+        let sub = 10;
+        let h = ts / sub as f64;
+        for k in 0..3000 {
+            let t0 = k as f64 * ts;
+            let (th, rate, _) = theta(t0);
+            ys.push([th, rate, x[0]]);
+            for j in 0..sub {
+                let t = t0 + j as f64 * h;
+                let k1 = f(t, x);
+                let k2 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+                );
+                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+        }
+        let run = |gravity: bool| {
+            let mut e = PayloadEstimator::new(&p, ts);
+            if gravity {
+                e = e.with_gravity(&[0]);
+            }
+            for y in &ys {
+                e.step(y, None);
+            }
+            assert!(e.fits_gravity() == gravity);
+            e.estimate()
+        };
+        let (with, without) = (run(true), run(false));
+        eprintln!("gravity regressor: {with:.5} kg, without: {without:.5} kg (truth 0.1)");
+        assert!(
+            (with - 0.1).abs() < 0.001,
+            "with gravity regressor {with} kg"
+        );
+        // A gauge range that clips the strain's lowest readings: no fit on those samples.
+        let lo = ys.iter().map(|y| y[2]).fold(f64::INFINITY, f64::min);
+        let mut e = PayloadEstimator::new(&p, ts)
+            .with_range(lo + 20.0, 1e4)
+            .with_gravity(&[0]);
+        let mut clipped = 0;
+        for y in &ys {
+            e.step(y, None);
+            if y[2] <= e.strain_lo {
+                clipped += 1;
+                assert!(!e.excited());
+            }
+        }
+        assert!(clipped > 0);
     }
 }
