@@ -468,3 +468,191 @@ fn check_manoeuvres(specs: &[&str]) {
         }
     }
 }
+
+// ---- Vertical mounting (gravity): the rigs' vertical variants, same standard step. ----
+
+fn one_dof_vertical() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig1dof-vertical.toml",
+        art: synthesise_coarse("rig1dof-vertical.toml", "design-1dof-vertical.toml", 4),
+        joints: 1,
+    })
+}
+
+fn two_dof_vertical() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| Case {
+        rig_file: "rig2dof-vertical.toml",
+        art: synthesise_coarse("rig2dof-vertical.toml", "design-2dof-vertical.toml", 4),
+        joints: 2,
+    })
+}
+
+/// The measurements of a run in the artifact's order, per sample.
+fn measurements(c: &Case, r: &Run) -> Vec<Vec<f64>> {
+    let cols: Vec<&[f64]> = c
+        .art
+        .measurements
+        .iter()
+        .map(|m| r.column(&m.name).expect("measurement column"))
+        .collect();
+    (0..r.time().len())
+        .map(|k| cols.iter().map(|col| col[k]).collect())
+        .collect()
+}
+
+/// The scheduled payload never moves away from the truth outside ±10 % of it: every change
+/// (made only with confidence ≥ conf_min) lands within 10 % or closer to the truth than before.
+fn check_schedule_never_misled(c: &Case, spec: &str, r: &Run, truth: f64) {
+    let sched = r.column("sched_payload").unwrap();
+    for (k, w) in sched.windows(2).enumerate() {
+        let (before, after) = ((w[0] - truth).abs(), (w[1] - truth).abs());
+        assert!(
+            w[1] == w[0] || after <= 0.1 * truth + 1e-9 || after < before,
+            "{} {spec}, {truth} kg: the schedule moved from {} to {} kg at {} s",
+            c.rig_file,
+            w[0],
+            w[1],
+            r.time()[k + 1]
+        );
+    }
+}
+
+/// Vertical rigs, `spec` (a reference per joint) at 0.3 / 0.6 / 0.9 × the maximum: the estimate
+/// within 10 % within 3 s of the move (at 0.5 s) and staying there to 5 s; the schedule never
+/// misled. Returns (truth, run) per payload.
+fn check_vertical(c: &Case, spec: &str) -> Vec<(f64, Run)> {
+    assert!(
+        ctl::payload::bends_under_gravity(&c.art),
+        "{}: the artifact's operating points carry gravity's static strain",
+        c.rig_file
+    );
+    let rig = model::load_rig(&config(c.rig_file)).unwrap();
+    let ctx = ctl::ReferenceContext::from_artifact(&c.art);
+    let mut out = Vec::new();
+    for frac in [0.3, 0.6, 0.9] {
+        let truth = frac * payload_max(c);
+        let r = ctl::Reference::parse(spec, &ctx).unwrap();
+        let (run, summary) = simulate_to_run(&rig, &c.art, r, &sim(5.0, truth, None)).unwrap();
+        assert_eq!(summary.faults, 0, "{}: the controller faulted", c.rig_file);
+        let from = within_10pct_from(&run, truth);
+        let last = |name: &str| *run.column(name).unwrap().last().unwrap();
+        eprintln!(
+            "{} {spec}, truth {truth:.3} kg: within 10 % from {from:?} s, final {:.4} kg ({:+.1} %, conf {:.2}), scheduled {:.4} kg",
+            c.rig_file,
+            last("payload_est"),
+            100.0 * (last("payload_est") / truth - 1.0),
+            last("payload_conf"),
+            last("sched_payload")
+        );
+        assert!(
+            from.is_some_and(|t| t <= 3.5),
+            "{} {spec}, {truth} kg: estimate within 10 % only from {from:?} s",
+            c.rig_file
+        );
+        check_schedule_never_misled(c, spec, &run, truth);
+        let sched = run.column("sched_payload").unwrap();
+        let (lo, hi) = sched
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        eprintln!("   scheduled within [{lo:.4}, {hi:.4}] kg");
+        out.push((truth, run));
+    }
+    out
+}
+
+/// 1DOF vertical, the standard step. Replayed over the same runs, the estimator without the
+/// gravity regressors (the horizontal rigs' fit) explains the strain far worse: its error
+/// variance is dominated by the static strain it cannot follow.
+#[test]
+fn vertical_estimate_within_10_percent_within_3_s_of_a_step_1dof() {
+    let c = one_dof_vertical();
+    let p = c.art.payload_estimator.as_ref().unwrap();
+    for (truth, run) in check_vertical(c, "step:0.5@0.5") {
+        let mut var = [0.0; 2];
+        for (i, gravity) in [false, true].into_iter().enumerate() {
+            let mut e = ctl::payload::PayloadEstimator::new(p, c.art.ts);
+            if gravity {
+                e = e.with_gravity(&c.art.joint_angle_measurement);
+            }
+            let mut n = 0;
+            for y in measurements(c, &run) {
+                e.step(&y, None);
+                if e.excited() {
+                    var[i] += e.fit_error_variance();
+                    n += 1;
+                }
+            }
+            var[i] /= f64::from(n.max(1));
+            eprintln!(
+                "   replay, gravity regressors {gravity}: final {:.4} kg ({:+.1} %), mean fit error variance {:.3}",
+                e.estimate(),
+                100.0 * (e.estimate() / truth - 1.0),
+                var[i]
+            );
+        }
+        assert!(
+            var[1] < 0.1 * var[0],
+            "{truth} kg: fit error variances {var:?}"
+        );
+    }
+}
+
+/// 2DOF vertical, the standard step of both joints. (Not met, not asserted: the shoulder alone
+/// at 0.075 kg takes the schedule to +10.03 % for a moment; the elbow alone at 0.075 kg ends
+/// −11 % with confidence and the schedule follows it to −15 %; docs/payload.md.)
+#[test]
+fn vertical_estimate_within_10_percent_within_3_s_of_a_step_2dof() {
+    check_vertical(two_dof_vertical(), "step:0.5@0.5|step:0.5@0.5");
+}
+
+/// Vertical, the cheap variant: converge on the step, then stand still for 15 s under gravity
+/// with the sensors' noise.
+fn check_standstill_vertical(c: &Case) {
+    let truth = 0.6 * payload_max(c);
+    let spec = vec!["step:0.5@0.5"; c.joints].join("|");
+    let (r, _) = run(c, "step:0.5@0.5", &sim(20.0, truth, None));
+    let (t, est) = (r.time(), r.column("payload_est").unwrap());
+    let sched = r.column("sched_payload").unwrap();
+    let k5 = t.iter().position(|&x| x >= 5.0).unwrap();
+    let drift = |v: &[f64]| {
+        v[k5..]
+            .iter()
+            .map(|e| (e - v[k5]).abs())
+            .fold(0.0, f64::max)
+    };
+    let range = payload_max(c);
+    eprintln!(
+        "{}: standstill 15 s drift of the estimate {:.2e} kg, of the schedule {:.2e} kg (range {range}), scheduled {:.4} kg",
+        c.rig_file,
+        drift(est),
+        drift(sched),
+        sched[k5]
+    );
+    assert!(drift(est) < 0.02 * range && drift(sched) < 0.02 * range);
+    check_schedule_never_misled(c, &spec, &r, truth);
+}
+
+#[test]
+fn vertical_no_drift_at_standstill_1dof() {
+    check_standstill_vertical(one_dof_vertical());
+}
+
+#[test]
+fn vertical_no_drift_at_standstill_2dof() {
+    check_standstill_vertical(two_dof_vertical());
+}
+
+/// The horizontal rigs' artifacts carry no static strain: their fit is the one without gravity
+/// regressors (unchanged).
+#[test]
+fn horizontal_artifacts_fit_no_gravity() {
+    for c in [one_dof(), two_dof()] {
+        assert!(!ctl::payload::bends_under_gravity(&c.art), "{}", c.rig_file);
+        let e = ctl::payload::PayloadEstimator::for_artifact(&c.art).unwrap();
+        assert!(!e.fits_gravity());
+    }
+    let e = ctl::payload::PayloadEstimator::for_artifact(&two_dof_vertical().art).unwrap();
+    assert!(e.fits_gravity());
+}

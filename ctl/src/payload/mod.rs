@@ -38,10 +38,19 @@
 //! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, and only
 //! while the confidence is at least `conf_min`; an operator override fixes it instead.
 //!
-//! Per sample: 1 + (drive count, + 2 with an elbow) filter steps (4×4), one RLS update of ≤ 10
-//! parameters and one
-//! table row (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond
-//! the table's fixed size.
+//! **Vertical mounting** ([`PayloadEstimator::for_artifact`] finds it from the operating points'
+//! static strain, [`bends_under_gravity`]): gravity's bending moment at the gauge,
+//! Σ_k α_k·cos(θ_1 + … + θ_k) from the links' (and the payload's) weight, changes with the
+//! absolute link angles during a move; the fit carries F·cos of each angle (pots) as regressors
+//! with unknown α_k (scaled by g(θ_b2) like the stiffness term), starts in balance with the
+//! static strain (c = a0·s), starts afresh after a rest (the arm settling, a payload change at
+//! rest), and has no confidence while the joints move fast, for a memory after a fresh start,
+//! and while (and shortly after) the gauge reads at the end of its range. See docs/payload.md.
+//!
+//! Per sample: 1 + (drive count, + 2 with an elbow, + 1 per link under gravity) filter steps
+//! (4×4), one RLS update of ≤ 12 parameters (2DOF: 7, vertical 9) and one table row
+//! (≤ 64 payloads): a few hundred flops, no allocation, no data-dependent loop beyond the
+//! table's fixed size.
 
 mod check;
 pub mod rls;
@@ -49,7 +58,7 @@ pub mod svf;
 
 pub use check::check;
 
-use crate::artifact::PayloadEstimation;
+use crate::artifact::{Artifact, PayloadEstimation};
 use rls::{MAX_PARAMS, Rls};
 use svf::{ORDER, Svf};
 
@@ -57,12 +66,28 @@ use svf::{ORDER, Svf};
 pub const MAX_DRIVES: usize = 5;
 /// The centripetal regressors of a two-joint arm (sin θ_b2·Ω², sin θ_b2·θ̇_1²).
 const CONVECTIVE: usize = 2;
-const _: () = assert!(3 + MAX_DRIVES + CONVECTIVE <= MAX_PARAMS);
+/// Most gravity regressors: cos of link 1's and link 2's absolute angle.
+pub const MAX_GRAVITY: usize = 2;
+const _: () = assert!(3 + MAX_DRIVES + CONVECTIVE + MAX_GRAVITY <= MAX_PARAMS);
 /// Elbow motion (rad) over which the fit forgets by the factor e: the joint couplings of the
 /// mode change with cos θ_b2 (sign across ±π/2). 0.5 rad: the 2DOF rig's −1.8 rad elbow move
 /// within 9 % (0.3 rad: the 2 rad move 12.5 % off at 0.15 kg instead of 10.8 %; 0.7 and 1 rad:
 /// the −1.8 rad move 12 and 14 %; `tests/payload.rs`).
 pub const ANGLE_MEMORY: f64 = 0.5;
+/// Rest (s) after which, under gravity, the next excitation starts a fresh fit
+/// ([`PayloadEstimator::with_gravity`]); a fifth of it when the fit has no confidence.
+pub const GRAVITY_REST_S: f64 = 0.1;
+/// Joint rate, fraction of rate_ref, from which a joint moves fast: under gravity the fit has
+/// no confidence then ([`PayloadEstimator::with_gravity`]).
+pub const MOVE_RATE: f64 = 0.25;
+/// Memories of excitation a fresh fit under gravity runs before it claims any confidence: its
+/// error variance, from a few samples in balance with the strain, is not yet a measure of the
+/// fit (a 2DOF step at 0.075 kg read −22 % with confidence 0.57 one sample after the restart).
+pub const GRAVITY_SETTLE: f64 = 1.0;
+/// Fraction of the gauge's range at either end within which its reading counts as clipped.
+pub const CLIP_MARGIN: f64 = 0.005;
+/// Filter time constants (1/bandwidth) the fit stays held after a clipped reading.
+pub const CLIP_HOLD: f64 = 8.0;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -102,6 +127,25 @@ pub struct PayloadEstimator {
     xr: [[f64; ORDER]; MAX_DRIVES],
     /// Filter states of the centripetal drives.
     xc: [[f64; ORDER]; CONVECTIVE],
+    /// Vertical mounting: the pots whose summed angles are the links' absolute angles, and the
+    /// filter states of cos of those angles (gravity's static strain, fitted).
+    pots: [usize; MAX_GRAVITY],
+    ng: usize,
+    xg: [[f64; ORDER]; MAX_GRAVITY],
+    /// Samples since the fit was last excited, and how many make a rest (gravity only).
+    rest: u32,
+    rest_min: u32,
+    /// Every joint slower than [`MOVE_RATE`] × rate_ref in the latest sample.
+    slow: bool,
+    /// The fitted gauge's usable range (its ADC's, less a margin): a clipped strain, and the
+    /// filter's memory of it, is no data. Samples left to hold the fit after a clip.
+    strain_lo: f64,
+    strain_hi: f64,
+    clip_hold: u32,
+    clip_left: u32,
+    /// Excited samples a fresh fit still has to see before it has a confidence, and how many.
+    fresh: u32,
+    settle: u32,
     /// The elbow's travel since the start, integrated from its tacho (not the pot, whose noise
     /// would forget data at rest), and its value at the latest excited sample.
     travel: f64,
@@ -160,6 +204,18 @@ impl PayloadEstimator {
             xs: [0.0; ORDER],
             xr: [[0.0; ORDER]; MAX_DRIVES],
             xc: [[0.0; ORDER]; CONVECTIVE],
+            pots: [0; MAX_GRAVITY],
+            ng: 0,
+            xg: [[0.0; ORDER]; MAX_GRAVITY],
+            rest: 0,
+            rest_min: (GRAVITY_REST_S / ts).ceil() as u32,
+            strain_lo: f64::NEG_INFINITY,
+            strain_hi: f64::INFINITY,
+            clip_hold: (CLIP_HOLD / (p.filter_bandwidth * ts)).ceil() as u32,
+            clip_left: 0,
+            fresh: 0,
+            slow: true,
+            settle: (GRAVITY_SETTLE / (1.0 - p.forgetting).max(1e-6)).ceil() as u32,
             travel: 0.0,
             travel_fit: 0.0,
             ts,
@@ -175,6 +231,42 @@ impl PayloadEstimator {
             excited: false,
             scheduled: p.start,
         }
+    }
+
+    /// The estimator of a (validated) artifact, with gravity regressors when its arm bends under
+    /// gravity ([`bends_under_gravity`]); None without an estimator (allocates).
+    pub fn for_artifact(a: &Artifact) -> Option<PayloadEstimator> {
+        let p = a.payload_estimator.as_ref()?;
+        let k = p.strain;
+        let e = PayloadEstimator::new(p, a.ts).with_range(a.limits.y_min[k], a.limits.y_max[k]);
+        Some(if bends_under_gravity(a) {
+            e.with_gravity(&a.joint_angle_measurement)
+        } else {
+            e
+        })
+    }
+
+    /// The same estimator holding its fit while the gauge reads within [`CLIP_MARGIN`] of the
+    /// ends of its range `lo..hi` (clipped: under gravity the static strain takes the 2DOF
+    /// rig's link-1 gauge to its −1000 µstrain limit during a step at 0.225 kg) and for
+    /// [`CLIP_HOLD`] filter time constants after.
+    pub fn with_range(mut self, lo: f64, hi: f64) -> PayloadEstimator {
+        let margin = CLIP_MARGIN * (hi - lo);
+        self.strain_lo = lo + margin;
+        self.strain_hi = hi - margin;
+        self
+    }
+
+    /// The same estimator fitting gravity's static strain as well: the bending moment of the
+    /// links' and the payload's weight at the gauge is Σ_k α_k·cos(θ_1 + … + θ_k), the absolute
+    /// link angles summed from the joint angle measurements `pots` (the first [`MAX_GRAVITY`]),
+    /// α_k unknown (the payload's weight is in them). A fresh fit (call before the first step).
+    pub fn with_gravity(mut self, pots: &[usize]) -> PayloadEstimator {
+        self.ng = pots.len().min(MAX_GRAVITY);
+        self.pots[..self.ng].copy_from_slice(&pots[..self.ng]);
+        let n = self.rls.theta().len() + self.ng;
+        self.rls = Rls::new(n, &self.theta0, self.rls.p0());
+        self
     }
 
     /// One sample of (checked, finite) measurements `y`; returns the payload for the schedule.
@@ -207,6 +299,18 @@ impl PayloadEstimator {
             for (x, v) in self.xc.iter_mut().zip(c) {
                 *x = Svf::rest(v);
             }
+            let g = self.gravity(y);
+            for (x, v) in self.xg.iter_mut().zip(g).take(self.ng) {
+                *x = Svf::rest(v);
+            }
+            if self.ng > 0 {
+                // Under gravity the gauge starts far from zero strain: start the fit in balance
+                // with it (c = a0·s at rest) rather than at c = 0, whose error of hundreds of
+                // µstrain would dominate the first updates and the error variance.
+                self.theta0[2] = self.theta0[0] * self.shape(y) * s;
+                self.rls.reset(&self.theta0);
+                self.fresh = self.settle;
+            }
             self.started = true;
         }
         self.svf.step(&mut self.xs, s);
@@ -221,6 +325,69 @@ impl PayloadEstimator {
                 self.svf.step(x, v);
             }
         }
+        let g = self.gravity(y);
+        for (x, v) in self.xg.iter_mut().zip(g).take(self.ng) {
+            self.svf.step(x, v);
+        }
+    }
+
+    /// cos of the links' absolute angles (θ_1, θ_1 + θ_2) from the pots: the shape of gravity's
+    /// bending moment at the gauge (zero without gravity regressors).
+    fn gravity(&self, y: &[f64]) -> [f64; MAX_GRAVITY] {
+        let mut out = [0.0; MAX_GRAVITY];
+        let mut angle = 0.0;
+        for k in 0..self.ng {
+            angle += y[self.pots[k]];
+            out[k] = angle.cos();
+        }
+        out
+    }
+
+    /// Whether every joint is slower than [`MOVE_RATE`] × rate_ref.
+    fn joints_slow(&self, y: &[f64]) -> bool {
+        self.drives[..self.nr]
+            .iter()
+            .all(|&k| y[k].abs() < MOVE_RATE * self.rate_ref)
+    }
+
+    /// Under gravity, a fresh fit for a new move after a rest: the static strain the fit must
+    /// balance (c + Σ α_k·cos) is large and changes with the payload and the angles, and what
+    /// the previous excitation left in θ (a payload change at rest, the arm settling into its
+    /// sag) biased the next move's fit by up to 35 % (1DOF vertical, 0.15 kg). Starts from the
+    /// scheduled payload's ω², in balance with the present strain (c = a0·s, α = 0).
+    fn restart(&mut self, g: f64) {
+        let np = self.table_payload.len();
+        let w2 = omega2_at(&self.row[..np], &self.table_payload, self.scheduled);
+        let a0 = w2 / (g * self.omega2_ref);
+        let mut theta0 = self.theta0;
+        theta0[0] = a0;
+        theta0[1] = 2.0 * ZETA0 * a0.max(0.0).sqrt();
+        theta0[2] = a0 * g * self.xs[0];
+        self.rls.reset(&theta0);
+        self.fresh = self.settle;
+    }
+
+    /// g(θ_b2) of the row in `self.row`.
+    fn shape_of_row(&self) -> f64 {
+        let np = self.table_payload.len();
+        omega2_at(&self.row[..np], &self.table_payload, self.shape_payload) / self.shape_norm
+    }
+
+    /// g(θ_b2) at the elbow angle of `y` (1 without a θ_b2 axis).
+    fn shape(&mut self, y: &[f64]) -> f64 {
+        if self.table_theta.is_empty() {
+            return 1.0;
+        }
+        let np = self.table_payload.len();
+        let theta = y[self.theta_measurement];
+        table_row(
+            &self.table_omega2,
+            np,
+            &self.table_theta,
+            theta,
+            &mut self.row[..np],
+        );
+        self.shape_of_row()
     }
 
     /// The centripetal drives of an elbow, normalised: sin θ_b2·Ω² and sin θ_b2·θ̇_1², rates by
@@ -265,13 +432,30 @@ impl PayloadEstimator {
             theta,
             &mut self.row[..np],
         );
-        let row = &self.row[..np];
         // The fitted a0 = κ·g(θ_b2): κ stays constant while the elbow moves within the memory
         // (the table's shape over θ_b2 at the start payload; the same for every payload within
         // ~8 % on the 2DOF rig), and the mass is read at the current angle.
-        let g = omega2_at(row, &self.table_payload, self.shape_payload) / self.shape_norm;
+        let g = self.shape_of_row();
         let amp = self.strain_ref * (self.xs[1] * self.xs[1] + self.xs[2] * self.xs[2]).sqrt();
-        self.excited = amp >= self.excitation_min;
+        let raw = y[self.strain];
+        if raw <= self.strain_lo || raw >= self.strain_hi {
+            self.clip_left = self.clip_hold;
+        } else {
+            self.clip_left = self.clip_left.saturating_sub(1);
+        }
+        self.excited = amp >= self.excitation_min && self.clip_left == 0;
+        // A fit without confidence has nothing worth keeping after even a short rest.
+        let rested = self.rest >= self.rest_min
+            || (self.rest >= self.rest_min / 5 && self.confidence < self.conf_min);
+        if self.ng > 0 && self.excited && rested {
+            self.restart(g);
+        }
+        self.slow = self.joints_slow(y);
+        self.rest = if self.excited {
+            0
+        } else {
+            self.rest.saturating_add(1)
+        };
         if self.excited {
             let mut phi = [0.0; MAX_PARAMS];
             phi[0] = -g * self.xs[0];
@@ -286,6 +470,12 @@ impl PayloadEstimator {
                 };
             }
             let mut forgetting = self.forgetting;
+            let ng0 = 3 + self.nd + if self.convective { CONVECTIVE } else { 0 };
+            for k in 0..self.ng {
+                // Gravity's moment over the mode's mass: scaled with a0 = κ·g(θ_b2) like the
+                // strain it holds.
+                phi[ng0 + k] = g * self.xg[k][0];
+            }
             if self.convective {
                 for (k, x) in self.xc.iter().enumerate() {
                     phi[3 + self.nd + k] = x[0];
@@ -295,11 +485,13 @@ impl PayloadEstimator {
             }
             let z = self.xs[2] - self.softening(y) * self.xs[0];
             self.rls.update(&phi, z, forgetting);
+            self.fresh = self.fresh.saturating_sub(1);
             if !self.rls.is_finite() {
                 // Overflow on absurd data: start the fit again rather than carry NaN.
                 self.rls.reset(&self.theta0);
             }
         }
+        let row = &self.row[..np];
         let omega2 = self.rls.theta()[0] * g * self.omega2_ref;
         let (kg, slope) = payload_at(row, &self.table_payload, omega2);
         let (lo, hi) = (row[np - 1], row[0]);
@@ -308,7 +500,16 @@ impl PayloadEstimator {
         if self.rls.updates() > 0 && plausible {
             let sigma = slope.abs() * self.rls.variance(0).max(0.0).sqrt() * g * self.omega2_ref;
             self.estimate = kg;
-            self.confidence = 1.0 / (1.0 + (sigma / self.sigma_ok).powi(2));
+            // Under gravity only the ringing at the end of a move (every joint slow) is
+            // trusted: while the joints move fast, the static strain's terms (their angles
+            // changing) trade off against the stiffness within the memory, and the 2DOF fit
+            // read up to −40 % with confidence 0.7 during a 0.5 rad step.
+            let trusted = self.fresh == 0 && (self.ng == 0 || self.slow);
+            self.confidence = if trusted {
+                1.0 / (1.0 + (sigma / self.sigma_ok).powi(2))
+            } else {
+                0.0
+            };
         } else {
             self.confidence = 0.0;
         }
@@ -334,10 +535,36 @@ impl PayloadEstimator {
         self.scheduled
     }
 
+    /// The fit's weighted variance of its prediction errors (normalised units): how well the
+    /// model explains the strain.
+    pub fn fit_error_variance(&self) -> f64 {
+        self.rls.error_variance()
+    }
+
+    /// Whether gravity's static strain is fitted ([`PayloadEstimator::with_gravity`]).
+    pub fn fits_gravity(&self) -> bool {
+        self.ng > 0
+    }
+
     /// The fitted ω₁² of the latest step at θ_b2 = 0, rad²/s².
     pub fn omega2(&self) -> f64 {
         self.rls.theta()[0] * self.omega2_ref
     }
+}
+
+/// Whether the arm of `a` bends under gravity (vertical mounting): the schedule's operating
+/// points carry a static strain at the estimator's gauge above its excitation threshold (with
+/// horizontal mounting it is zero at every point). Derived from the operating points' y0, so
+/// that ctl.bin needs no mounting field.
+pub fn bends_under_gravity(a: &Artifact) -> bool {
+    let Some(p) = a.payload_estimator.as_ref() else {
+        return false;
+    };
+    a.points.iter().any(|pt| {
+        pt.y0
+            .get(p.strain)
+            .is_some_and(|s| s.abs() > p.excitation_min)
+    })
 }
 
 /// The table's row of ω² over the payloads at elbow angle `theta` (linear interpolation between
@@ -419,5 +646,97 @@ mod tests {
         assert_eq!(out, [200.0, 20.0]);
         table_row(&table[..2], 2, &[], 0.7, &mut out);
         assert_eq!(out, [400.0, 100.0]);
+    }
+
+    /// A 1DOF arm under gravity, synthesised from the model the fit assumes: the strain obeys
+    /// s̈ + 2ζω·ṡ + ω²·(s − S·cos θ) = b·θ̈ (static strain S·cos θ of the link's weight) during
+    /// a 0.8 rad move. With the gravity regressor the fit reads the payload of ω² from the
+    /// table, and it holds while the strain is clipped.
+    #[test]
+    fn gravity_fit_reads_the_table_and_holds_on_clipped_strain() {
+        let ts = 1e-3;
+        let (kg, w2) = ([0.0, 0.1, 0.2, 0.3], [400.0, 300.0, 225.0, 180.0]);
+        let mut p = crate::testing::payload_estimation(2, &[1], &kg, &w2, ts);
+        p.forgetting = 1.0 - ts / 0.15;
+        let (w, zeta, big_s, b) = (300.0f64.sqrt(), 0.02, -300.0, -50.0);
+        let theta = |t: f64| {
+            let u = ((t - 0.5) / 0.5).clamp(0.0, 1.0);
+            let pi = std::f64::consts::PI;
+            let th = 0.4 * (1.0 - (pi * u).cos());
+            let rate = if u > 0.0 && u < 1.0 {
+                0.8 * pi * (pi * u).sin()
+            } else {
+                0.0
+            };
+            let acc = if u > 0.0 && u < 1.0 {
+                1.6 * pi * pi * (pi * u).cos()
+            } else {
+                0.0
+            };
+            (th, rate, acc)
+        };
+        let f = |t: f64, x: [f64; 2]| {
+            let (th, _, acc) = theta(t);
+            [
+                x[1],
+                b * acc - 2.0 * zeta * w * x[1] - w * w * (x[0] - big_s * th.cos()),
+            ]
+        };
+        let mut x = [big_s, 0.0];
+        let mut ys = Vec::new();
+        let sub = 10;
+        let h = ts / sub as f64;
+        for k in 0..3000 {
+            let t0 = k as f64 * ts;
+            let (th, rate, _) = theta(t0);
+            ys.push([th, rate, x[0]]);
+            for j in 0..sub {
+                let t = t0 + j as f64 * h;
+                let k1 = f(t, x);
+                let k2 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+                );
+                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+        }
+        let run = |gravity: bool| {
+            let mut e = PayloadEstimator::new(&p, ts);
+            if gravity {
+                e = e.with_gravity(&[0]);
+            }
+            for y in &ys {
+                e.step(y, None);
+            }
+            assert!(e.fits_gravity() == gravity);
+            e.estimate()
+        };
+        let (with, without) = (run(true), run(false));
+        eprintln!("gravity regressor: {with:.5} kg, without: {without:.5} kg (truth 0.1)");
+        assert!(
+            (with - 0.1).abs() < 0.001,
+            "with gravity regressor {with} kg"
+        );
+        // A gauge range that clips the strain's lowest readings: no fit on those samples.
+        let lo = ys.iter().map(|y| y[2]).fold(f64::INFINITY, f64::min);
+        let mut e = PayloadEstimator::new(&p, ts)
+            .with_range(lo + 20.0, 1e4)
+            .with_gravity(&[0]);
+        let mut clipped = 0;
+        for y in &ys {
+            e.step(y, None);
+            if y[2] <= e.strain_lo {
+                clipped += 1;
+                assert!(!e.excited());
+            }
+        }
+        assert!(clipped > 0);
     }
 }
