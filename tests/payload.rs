@@ -599,12 +599,60 @@ fn vertical_estimate_within_10_percent_within_3_s_of_a_step_1dof() {
     }
 }
 
-/// 2DOF vertical, the standard step of both joints. (Not met, not asserted: the shoulder alone
-/// at 0.075 kg takes the schedule to +10.03 % for a moment; the elbow alone at 0.075 kg ends
-/// −11 % with confidence and the schedule follows it to −15 %; docs/payload.md.)
+/// 2DOF vertical, the standard step of both joints.
 #[test]
 fn vertical_estimate_within_10_percent_within_3_s_of_a_step_2dof() {
     check_vertical(two_dof_vertical(), "step:0.5@0.5|step:0.5@0.5");
+}
+
+/// 2DOF vertical, the shoulder or the elbow alone, 0.5 rad, at 0.3 / 0.6 / 0.9 × the maximum:
+/// the schedule never misled (it may stay at the nominal payload while the fit is not
+/// confident), and wherever the fit is confident its estimate is within 10 %. The elbow alone
+/// barely rings link 1's mode: before the confidence required its ringing
+/// (`ctl::payload::RING_MIN`), the estimate at 0.075 kg ended −10.7 % with confidence 0.83 and
+/// the schedule followed it to −15 %; the shoulder alone took the schedule to +10.03 %.
+#[test]
+fn vertical_single_joint_moves_never_mislead_the_schedule_2dof() {
+    let c = two_dof_vertical();
+    let conf_min = c.art.payload_estimator.as_ref().unwrap().conf_min;
+    let rig = model::load_rig(&config(c.rig_file)).unwrap();
+    let ctx = ctl::ReferenceContext::from_artifact(&c.art);
+    for spec in ["step:0.5@0.5|step:0@0.5", "step:0@0.5|step:0.5@0.5"] {
+        for frac in [0.3, 0.6, 0.9] {
+            let truth = frac * payload_max(c);
+            let r = ctl::Reference::parse(spec, &ctx).unwrap();
+            let (run, summary) = simulate_to_run(&rig, &c.art, r, &sim(5.0, truth, None)).unwrap();
+            assert_eq!(summary.faults, 0);
+            let (t, est) = (run.time(), run.column("payload_est").unwrap());
+            let (conf, sched) = (
+                run.column("payload_conf").unwrap(),
+                run.column("sched_payload").unwrap(),
+            );
+            let confident: Vec<usize> = (0..t.len()).filter(|&k| conf[k] >= conf_min).collect();
+            let worst = confident
+                .iter()
+                .map(|&k| est[k] / truth - 1.0)
+                .fold(0.0f64, |a, e| if e.abs() > a.abs() { e } else { a });
+            let (lo, hi) = sched
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+            eprintln!(
+                "{spec}, truth {truth:.3} kg: confident from {:?} s ({} samples), worst confident error {:+.1} %, final {:.4} kg ({:+.1} %, conf {:.2}), scheduled within [{lo:.4}, {hi:.4}] kg",
+                confident.first().map(|&k| t[k]),
+                confident.len(),
+                100.0 * worst,
+                est[est.len() - 1],
+                100.0 * (est[est.len() - 1] / truth - 1.0),
+                conf[conf.len() - 1],
+            );
+            check_schedule_never_misled(c, spec, &run, truth);
+            assert!(
+                worst.abs() <= 0.1,
+                "{spec}, {truth} kg: estimate {:+.1} % off with confidence ≥ {conf_min}",
+                100.0 * worst
+            );
+        }
+    }
 }
 
 /// Vertical, the cheap variant: converge on the step, then stand still for 15 s under gravity

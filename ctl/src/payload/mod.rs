@@ -45,7 +45,8 @@
 //! with unknown α_k (scaled by g(θ_b2) like the stiffness term), starts in balance with the
 //! static strain (c = a0·s), starts afresh after a rest (the arm settling, a payload change at
 //! rest), and has no confidence while the joints move fast, for a memory after a fresh start,
-//! and while (and shortly after) the gauge reads at the end of its range. See docs/payload.md.
+//! while (and shortly after) the gauge reads at the end of its range, and before the mode has
+//! been seen ringing for [`RING_MIN`] half-cycles since the fresh start. See docs/payload.md.
 //!
 //! Per sample: 1 + (drive count, + 2 with an elbow, + 1 per link under gravity) filter steps
 //! (4×4), one RLS update of ≤ 12 parameters (2DOF: 7, vertical 9) and one table row
@@ -87,6 +88,20 @@ pub const MOVE_RATE: f64 = 0.25;
 /// error variance, from a few samples in balance with the strain, is not yet a measure of the
 /// fit (a 2DOF step at 0.075 kg read −22 % with confidence 0.57 one sample after the restart).
 pub const GRAVITY_SETTLE: f64 = 1.0;
+/// Half-cycles of the lowest mode's ringing a fit under gravity must have seen since its fresh
+/// start (every move after a rest) before it claims any confidence
+/// ([`PayloadEstimator::with_gravity`]): sign changes of F·ṡ, the filtered strain rate, that end a
+/// swing above `excitation_min` no longer than [`HALF_CYCLE_MAX`] half-periods of the fitted
+/// mode. The covariance measures noise, not whether the mode was seen: the 2DOF rig's
+/// elbow-alone 0.5 rad move at 0.075 kg, whose link-1 gauge swings quasi-statically (one swing of
+/// 0.37 s against a half-period of 0.19 s) with two half-cycles of ringing after, ended −10.7 %
+/// with confidence 0.83. 3: 2 let the shoulder-alone move at 0.075 kg be confident at +12 %;
+/// 4 left the 1DOF vertical step at 0.15 / 0.225 kg without confidence (the closed loop damps
+/// the mode within 3–5 half-cycles).
+pub const RING_MIN: u32 = 3;
+/// Longest half-cycle that counts as ringing, in half-periods π/ω of the fitted mode: longer
+/// swings are quasi-static (driven by the joints' motion). The counted ones last 1.0–1.6.
+pub const HALF_CYCLE_MAX: f64 = 1.6;
 /// Fraction of the gauge's range at either end within which its reading counts as clipped.
 pub const CLIP_MARGIN: f64 = 0.005;
 /// Filter time constants (1/bandwidth) the fit stays held after a clipped reading.
@@ -146,6 +161,12 @@ pub struct PayloadEstimator {
     strain_hi: f64,
     clip_hold: u32,
     clip_left: u32,
+    /// The ringing seen (gravity only): half-cycles of F·ṡ since the fresh start, the sign of
+    /// F·ṡ in the current half-cycle, its largest |F·ṡ| and its length so far (samples).
+    rings: u32,
+    ring_up: bool,
+    ring_peak: f64,
+    ring_len: u32,
     /// Excited samples a fresh fit still has to see before it has a confidence, and how many.
     fresh: u32,
     settle: u32,
@@ -217,6 +238,10 @@ impl PayloadEstimator {
             clip_hold: (CLIP_HOLD / (p.filter_bandwidth * ts)).ceil() as u32,
             clip_left: 0,
             fresh: 0,
+            rings: 0,
+            ring_up: false,
+            ring_peak: 0.0,
+            ring_len: 0,
             slow: true,
             settle: (GRAVITY_SETTLE / (1.0 - p.forgetting).max(1e-6)).ceil() as u32,
             travel: 0.0,
@@ -349,6 +374,32 @@ impl PayloadEstimator {
         theta0[2] = a0 * g * self.xs[0];
         self.rls.reset(&theta0);
         self.fresh = self.settle;
+        self.rings = 0;
+        self.ring_peak = 0.0;
+    }
+
+    /// Counts the half-cycles of the mode's ringing on an excited sample (gravity only): a sign
+    /// change of F·ṡ ends one, which counts if its swing reached `excitation_min` (the
+    /// excitation's units) within [`HALF_CYCLE_MAX`] half-periods of the mode at the fitted
+    /// ω² (a0·g(θ_b2), `g`).
+    fn count_rings(&mut self, g: f64) {
+        let v = self.strain_ref * self.xs[1];
+        self.ring_len = self.ring_len.saturating_add(1);
+        if (v > 0.0) != self.ring_up {
+            let w = (self.rls.theta()[0] * g * self.omega2_ref)
+                .max(1e-12)
+                .sqrt();
+            let len = f64::from(self.ring_len) * self.ts;
+            self.ring_len = 0;
+            if self.ring_peak >= self.excitation_min
+                && len <= HALF_CYCLE_MAX * std::f64::consts::PI / w
+            {
+                self.rings = self.rings.saturating_add(1);
+            }
+            self.ring_up = v > 0.0;
+            self.ring_peak = 0.0;
+        }
+        self.ring_peak = self.ring_peak.max(v.abs());
     }
 
     /// g(θ_b2) of the row in `self.row`.
@@ -441,6 +492,9 @@ impl PayloadEstimator {
             }
             let z = self.xs[2] - self.softening(y) * self.xs[0];
             self.rls.update(&phi, z, forgetting);
+            if self.ng > 0 {
+                self.count_rings(g);
+            }
             self.fresh = self.fresh.saturating_sub(1);
             if !self.rls.is_finite() {
                 // Overflow on absurd data: start the fit again rather than carry NaN.
@@ -460,7 +514,9 @@ impl PayloadEstimator {
             // trusted: while the joints move fast, the static strain's terms (their angles
             // changing) trade off against the stiffness within the memory, and the 2DOF fit
             // read up to −40 % with confidence 0.7 during a 0.5 rad step.
-            let trusted = self.fresh == 0 && (self.ng == 0 || self.slow);
+            // And only once the mode has been seen ringing ([`RING_MIN`]).
+            let trusted =
+                self.fresh == 0 && (self.ng == 0 || (self.slow && self.rings >= RING_MIN));
             self.confidence = if trusted {
                 1.0 / (1.0 + (sigma / self.sigma_ok).powi(2))
             } else {
@@ -495,6 +551,12 @@ impl PayloadEstimator {
     /// model explains the strain.
     pub fn fit_error_variance(&self) -> f64 {
         self.rls.error_variance()
+    }
+
+    /// The half-cycles of the mode's ringing seen since the fit's fresh start (gravity only,
+    /// else 0; [`RING_MIN`]).
+    pub fn ring_half_cycles(&self) -> u32 {
+        self.rings
     }
 
     /// Whether gravity's static strain is fitted ([`PayloadEstimator::with_gravity`]).
