@@ -657,6 +657,12 @@ mod tests {
                 e.step(y, None);
             }
             assert!(e.fits_gravity() == gravity);
+            // The free ringing after the move (ζ = 0.02) is seen: the condition on it is met.
+            assert!(
+                !gravity || e.ring_half_cycles() >= RING_MIN,
+                "{}",
+                e.ring_half_cycles()
+            );
             e.estimate()
         };
         let (with, without) = (run(true), run(false));
@@ -679,5 +685,17 @@ mod tests {
             }
         }
         assert!(clipped > 0);
+
+        // The same move with a strain that follows it quasi-statically, without any ringing
+        // (s = S·cos θ + b·θ̈/ω²): fewer half-cycles than a ringing mode gives (its swings during
+        // the 0.5 s move are 1–2 half-periods long), so never any confidence.
+        let mut e = PayloadEstimator::new(&p, ts).with_gravity(&[0]);
+        for k in 0..3000 {
+            let (th, rate, acc) = theta(k as f64 * ts);
+            e.step(&[th, rate, big_s * th.cos() + b * acc / (w * w)], None);
+            assert_eq!(e.confidence(), 0.0, "at {k}");
+        }
+        eprintln!("quasi-static: {} half-cycles counted", e.ring_half_cycles());
+        assert!(e.ring_half_cycles() < RING_MIN);
     }
 }
