@@ -21,33 +21,32 @@ struct Case {
     joints: usize,
 }
 
-fn one_dof() -> &'static Case {
-    static C: OnceLock<Case> = OnceLock::new();
-    C.get_or_init(|| Case {
-        rig_file: "rig1dof-horizontal.toml",
-        art: synthesise_coarse("rig1dof-horizontal.toml", "design-1dof.toml", 4),
-        joints: 1,
-    })
+/// `fn $name() -> &'static Case`: the rig with its design's schedule thinned to 4 points per axis,
+/// synthesised once per test binary.
+macro_rules! case {
+    ($name:ident, $rig:literal, $design:literal, $joints:literal) => {
+        fn $name() -> &'static Case {
+            static C: OnceLock<Case> = OnceLock::new();
+            C.get_or_init(|| Case {
+                rig_file: $rig,
+                art: synthesise_coarse($rig, $design, 4),
+                joints: $joints,
+            })
+        }
+    };
 }
 
-/// `configs/design-1dof-fast.toml`: a faster, less robust design for which the payload matters.
-fn one_dof_fast() -> &'static Case {
-    static C: OnceLock<Case> = OnceLock::new();
-    C.get_or_init(|| Case {
-        rig_file: "rig1dof-horizontal.toml",
-        art: synthesise_coarse("rig1dof-horizontal.toml", "design-1dof-fast.toml", 4),
-        joints: 1,
-    })
-}
+case!(one_dof, "rig1dof-horizontal.toml", "design-1dof.toml", 1);
 
-fn two_dof() -> &'static Case {
-    static C: OnceLock<Case> = OnceLock::new();
-    C.get_or_init(|| Case {
-        rig_file: "rig2dof-horizontal.toml",
-        art: synthesise_coarse("rig2dof-horizontal.toml", "design-2dof.toml", 4),
-        joints: 2,
-    })
-}
+// `configs/design-1dof-fast.toml`: a faster, less robust design for which the payload matters.
+case!(
+    one_dof_fast,
+    "rig1dof-horizontal.toml",
+    "design-1dof-fast.toml",
+    1
+);
+
+case!(two_dof, "rig2dof-horizontal.toml", "design-2dof.toml", 2);
 
 fn payload_max(c: &Case) -> f64 {
     let e = c
@@ -471,23 +470,19 @@ fn check_manoeuvres(specs: &[&str]) {
 
 // ---- Vertical mounting (gravity): the rigs' vertical variants, same standard step. ----
 
-fn one_dof_vertical() -> &'static Case {
-    static C: OnceLock<Case> = OnceLock::new();
-    C.get_or_init(|| Case {
-        rig_file: "rig1dof-vertical.toml",
-        art: synthesise_coarse("rig1dof-vertical.toml", "design-1dof-vertical.toml", 4),
-        joints: 1,
-    })
-}
+case!(
+    one_dof_vertical,
+    "rig1dof-vertical.toml",
+    "design-1dof-vertical.toml",
+    1
+);
 
-fn two_dof_vertical() -> &'static Case {
-    static C: OnceLock<Case> = OnceLock::new();
-    C.get_or_init(|| Case {
-        rig_file: "rig2dof-vertical.toml",
-        art: synthesise_coarse("rig2dof-vertical.toml", "design-2dof-vertical.toml", 4),
-        joints: 2,
-    })
-}
+case!(
+    two_dof_vertical,
+    "rig2dof-vertical.toml",
+    "design-2dof-vertical.toml",
+    2
+);
 
 /// The measurements of a run in the artifact's order, per sample.
 fn measurements(c: &Case, r: &Run) -> Vec<Vec<f64>> {
