@@ -223,10 +223,12 @@ fn performance_with_the_estimator_is_that_of_the_true_payload_1dof() {
     assert_more_overshoot_at_nominal(r[2]);
 }
 
-fn check_standstill(c: &Case) {
-    // Converge on a step, then stand still for 60 s with the sensors' noise.
+/// Converges on a step, then stands still for `rest_s` with the sensors' noise; asserts that
+/// neither the estimate nor the scheduled payload drifts by 2 % of the range. Returns the run
+/// and the true payload.
+fn check_standstill(c: &Case, rest_s: f64) -> (Run, f64) {
     let truth = 0.6 * payload_max(c);
-    let (r, _) = run(c, "step:0.5@0.5", &sim(65.0, truth, None));
+    let (r, _) = run(c, "step:0.5@0.5", &sim(5.0 + rest_s, truth, None));
     let (t, est) = (r.time(), r.column("payload_est").unwrap());
     let sched = r.column("sched_payload").unwrap();
     let k5 = t.iter().position(|&x| x >= 5.0).unwrap();
@@ -238,22 +240,24 @@ fn check_standstill(c: &Case) {
     };
     let range = payload_max(c);
     eprintln!(
-        "{}: standstill 60 s drift of the estimate {:.2e} kg, of the schedule {:.2e} kg (range {range})",
+        "{}: standstill {rest_s} s drift of the estimate {:.2e} kg, of the schedule {:.2e} kg (range {range}), scheduled {:.4} kg",
         c.rig_file,
         drift(est),
-        drift(sched)
+        drift(sched),
+        sched[k5]
     );
     assert!(drift(est) < 0.02 * range && drift(sched) < 0.02 * range);
+    (r, truth)
 }
 
 #[test]
 fn no_drift_at_standstill_for_60_s_1dof() {
-    check_standstill(one_dof());
+    check_standstill(one_dof(), 60.0);
 }
 
 #[test]
 fn no_drift_at_standstill_for_60_s_2dof() {
-    check_standstill(two_dof());
+    check_standstill(two_dof(), 60.0);
 }
 
 fn check_change(c: &Case) {
@@ -650,30 +654,10 @@ fn vertical_single_joint_moves_never_mislead_the_schedule_2dof() {
     }
 }
 
-/// Vertical, the cheap variant: converge on the step, then stand still for 15 s under gravity
-/// with the sensors' noise.
+/// Vertical, the cheap variant: 15 s at rest under gravity, and the schedule never misled.
 fn check_standstill_vertical(c: &Case) {
-    let truth = 0.6 * payload_max(c);
+    let (r, truth) = check_standstill(c, 15.0);
     let spec = vec!["step:0.5@0.5"; c.joints].join("|");
-    let (r, _) = run(c, "step:0.5@0.5", &sim(20.0, truth, None));
-    let (t, est) = (r.time(), r.column("payload_est").unwrap());
-    let sched = r.column("sched_payload").unwrap();
-    let k5 = t.iter().position(|&x| x >= 5.0).unwrap();
-    let drift = |v: &[f64]| {
-        v[k5..]
-            .iter()
-            .map(|e| (e - v[k5]).abs())
-            .fold(0.0, f64::max)
-    };
-    let range = payload_max(c);
-    eprintln!(
-        "{}: standstill 15 s drift of the estimate {:.2e} kg, of the schedule {:.2e} kg (range {range}), scheduled {:.4} kg",
-        c.rig_file,
-        drift(est),
-        drift(sched),
-        sched[k5]
-    );
-    assert!(drift(est) < 0.02 * range && drift(sched) < 0.02 * range);
     check_schedule_never_misled(c, &spec, &r, truth);
 }
 

@@ -131,21 +131,17 @@ fn first_order_of(t: &[f64], r: &[f64], tau: f64) -> Vec<f64> {
     y
 }
 
+/// The out-and-back test reference is out (0.5 rad) during [0.5, 2) s, back at 0 otherwise.
+fn out(t: f64) -> bool {
+    (0.5 - 1e-9..2.0 - 1e-9).contains(&t)
+}
+
 #[test]
 fn out_and_back_is_two_steps_with_their_own_metrics() {
     // 0 → 0.5 at 0.5 s → 0 at 2 s: net step 0. Each step is a first-order response from rest.
     let (tau, dt) = (0.1, 1e-3);
     let t = grid(3500, dt);
-    let r: Vec<f64> = t
-        .iter()
-        .map(|&t| {
-            if (0.5 - 1e-9..2.0 - 1e-9).contains(&t) {
-                0.5
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let r: Vec<f64> = t.iter().map(|&t| if out(t) { 0.5 } else { 0.0 }).collect();
     let y = first_order_of(&t, &r, tau);
     let steps = step_responses(&t, &r, &y, 0.02);
     assert_eq!(steps.len(), 2, "{steps:?}");
@@ -260,24 +256,9 @@ fn residual_strain_is_measured_per_settled_plateau() {
     // each piece is measured about its own mean: a pure bias step contributes nothing.
     let (tau, dt) = (0.1, 1e-3);
     let t = grid(3500, dt);
-    let r: Vec<f64> = t
-        .iter()
-        .map(|&t| {
-            if (0.5 - 1e-9..2.0 - 1e-9).contains(&t) {
-                0.5
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let r: Vec<f64> = t.iter().map(|&t| if out(t) { 0.5 } else { 0.0 }).collect();
     let y = first_order_of(&t, &r, tau);
-    let bias = |t: f64| {
-        if (0.5 - 1e-9..2.0 - 1e-9).contains(&t) {
-            4e-3
-        } else {
-            1e-3
-        }
-    };
+    let bias = |t: f64| if out(t) { 4e-3 } else { 1e-3 };
     let m = evaluate(&Run::parse(&run_csv(&t, &r, &y, bias), "b.csv").unwrap()).unwrap();
     let s = &m.strains[0];
     assert!(
