@@ -1,14 +1,16 @@
 //! The simulated plant's integration error on the standard 2DOF move (`design simulate` of issue 4:
-//! rig2dof-horizontal under design-2dof, "move:0.5|move:0.3"): the rule's RK4 substeps against a
-//! fine-step reference with 10× the substeps, in closed loop with the same noise. The true tip
-//! angles must agree far below what the pots resolve (quantisation step 1.8e-4 rad, noise
-//! σ = 5e-4 rad), for the shipped 2 modes per link and for 3. Measured (docs/model.md): 2.2e-5 rad
-//! (2 modes, 2 substeps) and 4.3e-6 rad (3 modes, 3 substeps); one substep for 2 modes would give
-//! 3.9e-4 rad, set by the friction-smoothing pole at h·|λ| = 1.87, which is why the rule keeps two.
+//! rig2dof-horizontal under design-2dof, "move:0.5|move:0.3"): the simulator's integrator at its
+//! substep rule against classical RK4 at a tenth of that step, driven by the voltages of a
+//! closed-loop run. The true tip angles must agree far below what the pots resolve (quantisation
+//! step 1.8e-4 rad, noise σ = 5e-4 rad), for the shipped 2 modes per link and for 3. Measured
+//! (docs/model.md): exponential RK4, 2 modes, one substep per ms: 2.4e-5 and 3.0e-5 rad (seeds 7
+//! and 3); 3 modes, three substeps: 1.2e-6 rad. Classical RK4 at one substep would give 3.9e-4 rad,
+//! set by the friction-smoothing pole at h·|λ| = 1.87; at its own rule (two substeps) 2.2e-5.
 
 use ctl::{Artifact, Axis, AxisVar, Reference, ReferenceContext};
 use design::simulate::{SimSpec, simulate_to_run};
 use design::synth::{Design, synth_rig};
+use model::Integrator;
 use std::path::{Path, PathBuf};
 
 fn cfg(name: &str) -> PathBuf {
@@ -35,20 +37,22 @@ fn artifact() -> Artifact {
         .artifact
 }
 
-/// The voltages of a closed-loop run of the standard move, per sample.
-fn closed_loop_u(rig: &model::Rig, art: &Artifact) -> Vec<[f64; 2]> {
+/// The voltages of a closed-loop run of the standard move with noise seeded by `seed`, per sample.
+fn closed_loop_u(rig: &model::Rig, art: &Artifact, seed: u64) -> Vec<[f64; 2]> {
     let r = Reference::parse("move:0.5|move:0.3", &ReferenceContext::from_artifact(art)).unwrap();
-    let (run, _) = simulate_to_run(rig, art, r, &SimSpec::new(3.0, 7)).unwrap();
+    let (run, _) = simulate_to_run(rig, art, r, &SimSpec::new(3.0, seed)).unwrap();
     let (u1, u2) = (run.column("u_u1").unwrap(), run.column("u_u2").unwrap());
     u1.iter().zip(u2).map(|(a, b)| [*a, *b]).collect()
 }
 
-/// (max |tip error| rad, max |tip| rad) of the plant driven open loop by `u`, 1 ms a sample, at
-/// substeps ≤ `h` against ≤ `h`/10 (the integration error alone: in closed loop a difference far
-/// below the ADC step can flip a quantisation level and the two runs part by that noise).
+/// (max |tip error| rad, max |tip| rad) of the plant driven open loop by `u`, 1 ms a sample, by
+/// the simulator's integrator at substeps ≤ `h` against classical RK4 at ≤ `h`/10 (the integration
+/// error alone: in closed loop a difference far below the ADC step can flip a quantisation level
+/// and the two runs part by that noise).
 fn tip_error(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> (f64, f64) {
-    let run = |h: f64| {
+    let run = |h: f64, integrator: Integrator| {
         let mut sim = model::SimRig::new(rig, 7).unwrap();
+        sim.set_integrator(integrator);
         sim.set_max_substep(h);
         let mut tip = [0.0; 2];
         u.iter()
@@ -59,7 +63,10 @@ fn tip_error(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> (f64, f64) {
             })
             .collect::<Vec<_>>()
     };
-    let (coarse, fine) = (run(h), run(h / 10.0));
+    let (coarse, fine) = (
+        run(h, Integrator::default()),
+        run(h / 10.0, Integrator::Rk4),
+    );
     let mut err = 0.0f64;
     let mut size = 0.0f64;
     for (a, b) in coarse.iter().zip(&fine) {
@@ -72,18 +79,24 @@ fn tip_error(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> (f64, f64) {
 }
 
 #[test]
-fn rule_substeps_track_a_ten_times_finer_step_on_the_standard_move() {
+fn rule_substeps_track_a_ten_times_finer_rk4_on_the_standard_move() {
     let art = artifact();
-    for modes in [2, 3] {
+    for (modes, seed) in [(2, 7), (2, 3), (3, 7)] {
         let rig = model::load_rig(&cfg("rig2dof-horizontal.toml"))
             .unwrap()
             .with_modes(modes);
         let sim = model::SimRig::new(&rig, 1).unwrap();
         let h = 1e-3 / (1e-3 / sim.max_substep()).ceil();
-        let u = closed_loop_u(&rig, &art);
+        if modes == 2 {
+            assert_eq!(h, 1e-3, "the shipped rig takes one substep per millisecond");
+        }
+        let u = closed_loop_u(&rig, &art, seed);
         let (err, size) = tip_error(&rig, &u, h);
-        eprintln!("{modes} modes, h = {h:e} s: tip error {err:e} rad of {size}");
+        eprintln!("{modes} modes, seed {seed}, h = {h:e} s: tip error {err:e} rad of {size}");
         assert!(size > 0.29, "the arm moved by {size} rad");
-        assert!(err < 5e-5, "{modes} modes: tip error {err:e} rad");
+        assert!(
+            err < 5e-5,
+            "{modes} modes, seed {seed}: tip error {err:e} rad"
+        );
     }
 }

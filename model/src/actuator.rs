@@ -54,6 +54,16 @@ impl Actuator {
         let s = v / (5.0 * v_s);
         (self.coulomb + (self.stiction - self.coulomb) * (-s * s).exp()) * tanh(v / v_s)
     }
+
+    /// dτ_f/dv of [`Actuator::friction`]: τ_s/v_s at v = 0, the stiff part of the joint dynamics.
+    pub fn friction_slope(&self, v: f64, v_s: f64) -> f64 {
+        let s = v / (5.0 * v_s);
+        let e = (-s * s).exp();
+        let g = self.coulomb + (self.stiction - self.coulomb) * e;
+        let dg = (self.stiction - self.coulomb) * e * (-2.0 * s) / (5.0 * v_s);
+        let t = tanh(v / v_s);
+        dg * t + g * (1.0 - t * t) / v_s
+    }
 }
 
 /// tanh x = −expm1(−2|x|) / (2 + expm1(−2|x|)), signed like x: the one `expm1` libm's `tanh`
@@ -67,6 +77,34 @@ fn tanh(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::Actuator;
+
+    #[test]
+    fn friction_slope_is_the_derivative_of_the_friction_law() {
+        let a = Actuator {
+            k1: 0.0,
+            k2: 0.0,
+            k3: 0.0,
+            torque_gain: 0.0,
+            damping: 0.0,
+            rotor_inertia: 0.0,
+            coulomb: 0.08,
+            stiction: 0.12,
+        };
+        let vs = 0.02;
+        assert!((a.friction_slope(0.0, vs) - a.stiction / vs).abs() < 1e-12);
+        for k in -400..=400 {
+            let v = k as f64 * 5e-4;
+            let dv = 1e-7;
+            let fd = (a.friction(v + dv, vs) - a.friction(v - dv, vs)) / (2.0 * dv);
+            let got = a.friction_slope(v, vs);
+            assert!(
+                (got - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                "v = {v}: slope {got}, central difference {fd}"
+            );
+        }
+    }
+
     #[test]
     fn tanh_matches_the_standard_library_to_a_few_ulp() {
         let mut x = 1e-300;

@@ -36,7 +36,7 @@ pub mod sim;
 pub use config::{Rig, load_rig, parse_rig};
 pub use error::ModelError;
 pub use linear::{LinearModel, OperatingPoint, linearize};
-pub use sim::SimRig;
+pub use sim::{Integrator, SimRig};
 
 /// A named signal with its unit.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]

@@ -26,6 +26,22 @@ pub fn cholesky_solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
     }
 }
 
+/// Solves L Lᵀ x = b in place for a factor left in the lower triangle of `l` (row-major n × n) by a
+/// successful [`cholesky_solve_in_place`]: a further right-hand side for the same matrix.
+pub fn cholesky_resolve(l: &[f64], b: &mut [f64], n: usize) {
+    for i in 0..n {
+        let (done, rest) = b.split_at_mut(i);
+        rest[0] = (rest[0] - dot(&l[i * n..i * n + i], done)) / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for (k, bk) in b.iter().enumerate().skip(i + 1) {
+            s -= l[k * n + i] * bk;
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
 /// [`cholesky_solve_in_place`] for a size known at compile time (indexed loops: with N constant the
 /// bounds checks vanish and the compiler unrolls them).
 #[allow(clippy::needless_range_loop)]
@@ -91,17 +107,7 @@ fn chol_any(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
             rest[0] = (rest[0] - dot(li, lj)) * inv;
         }
     }
-    for i in 0..n {
-        let (done, rest) = b.split_at_mut(i);
-        rest[0] = (rest[0] - dot(&a[i * n..i * n + i], done)) / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for (k, bk) in b.iter().enumerate().skip(i + 1) {
-            s -= a[k * n + i] * bk;
-        }
-        b[i] = s / a[i * n + i];
-    }
+    cholesky_resolve(a, b, n);
     true
 }
 

@@ -88,14 +88,15 @@ pub fn mode_report(
 }
 
 /// Eigenvalues of the arm's linearisation at θ, with the Coulomb slope added to the joint damping
-/// when friction is on (what an explicit integrator must resolve).
+/// when `coulomb_slope` (what an explicit integrator of the friction must resolve).
 fn stiff_eigenvalues(
     rig: &Rig,
     arm: &ArmModel,
     theta: &[f64],
+    coulomb_slope: bool,
 ) -> Result<Vec<nalgebra::Complex<f64>>, ModelError> {
     let mut a2 = arm.clone();
-    if arm.friction {
+    if coulomb_slope {
         for j in &mut a2.joints {
             j.actuator.damping += j.actuator.stiction / arm.friction_smoothing;
         }
@@ -107,29 +108,64 @@ fn stiff_eigenvalues(
 /// The largest |eigenvalue| of the arm's linearisation (rad/s), with the Coulomb slope added to the
 /// joint damping when friction is on: what an explicit integrator must resolve.
 pub fn stiffest_rate(rig: &Rig, arm: &ArmModel, theta: &[f64]) -> Result<f64, ModelError> {
-    let ev = stiff_eigenvalues(rig, arm, theta)?;
+    let ev = stiff_eigenvalues(rig, arm, theta, arm.friction)?;
     Ok(ev.iter().map(|c| c.norm()).fold(0.0, f64::max))
 }
 
-/// h·|λ| allowed for an oscillatory eigenvalue: RK4's numerical damping ratio there is ≈ c⁵/144 = 2e-4
-/// (4 % of the smallest structural ζ in the database) and its frequency error ≈ c⁴/120 = 0.05 %.
-pub const RK4_OSCILLATORY: f64 = 0.5;
+/// h·|λ| allowed for an oscillatory eigenvalue of damping ratio ζ. There RK4's numerical damping
+/// ratio is ≈ c⁵/144 and its frequency error ≈ c⁴/120, so c is the largest value whose numerical
+/// damping is at most [`NUMERICAL_DAMPING_SHARE`] of ζ, within [0.5, 0.65]. 0.5 (numerical damping
+/// 2e-4, frequency error 0.05 %) is the bound for the most lightly damped material in the database
+/// (ζ = 0.005); 0.65 caps the frequency error at 0.15 %. The shipped links (ζ ≥ 0.02) get 0.65.
+pub fn rk4_oscillatory(zeta: f64) -> f64 {
+    (144.0 * NUMERICAL_DAMPING_SHARE * zeta.max(0.0))
+        .powf(0.2)
+        .clamp(RK4_OSCILLATORY_MIN, RK4_OSCILLATORY_MAX)
+}
+/// The share of a mode's own damping that RK4 may add by its numerical damping.
+pub const NUMERICAL_DAMPING_SHARE: f64 = 0.05;
+/// The bounds of [`rk4_oscillatory`].
+pub const RK4_OSCILLATORY_MIN: f64 = 0.5;
+pub const RK4_OSCILLATORY_MAX: f64 = 0.65;
 /// h·|λ| allowed for a real or heavily damped eigenvalue (damping ratio ≥ 1/√2: the actuator poles and
 /// the friction-smoothing slope): 2.8× inside RK4's stability limit 2.785 on the negative real axis,
 /// which leaves room for the joint inertia, and so the pole, to change with the configuration.
 pub const RK4_DAMPED: f64 = 1.0;
 
-/// The largest RK4 step (s) that resolves the linearisation at θ: min over its eigenvalues λ of c/|λ|,
-/// c = [`RK4_OSCILLATORY`] when −Re λ < |λ|/√2 and [`RK4_DAMPED`] otherwise (∞ if all λ = 0).
+/// The largest RK4 step (s) that resolves the linearisation at θ, the Coulomb slope included when
+/// friction is on ([`ArmModel::rk4_step`] integrates the friction explicitly).
 pub fn rk4_substep_limit(rig: &Rig, arm: &ArmModel, theta: &[f64]) -> Result<f64, ModelError> {
-    let ev = stiff_eigenvalues(rig, arm, theta)?;
-    Ok(ev
-        .iter()
+    Ok(substep_limit(&stiff_eigenvalues(
+        rig,
+        arm,
+        theta,
+        arm.friction,
+    )?))
+}
+
+/// The largest step (s) of [`ArmModel::exponential_step`] at θ: that of RK4 for the linearisation
+/// without the Coulomb slope, which the step integrates exactly.
+pub fn exponential_substep_limit(
+    rig: &Rig,
+    arm: &ArmModel,
+    theta: &[f64],
+) -> Result<f64, ModelError> {
+    Ok(substep_limit(&stiff_eigenvalues(rig, arm, theta, false)?))
+}
+
+/// min over the eigenvalues λ of c/|λ|, with ζ = −Re λ/|λ|: c = [`rk4_oscillatory`]\(ζ) when
+/// ζ < 1/√2 and [`RK4_DAMPED`] otherwise (∞ if all λ = 0).
+fn substep_limit(ev: &[nalgebra::Complex<f64>]) -> f64 {
+    ev.iter()
         .filter(|l| l.norm() > 0.0)
         .map(|l| {
-            let damped = -l.re >= l.norm() * std::f64::consts::FRAC_1_SQRT_2;
-            let c = if damped { RK4_DAMPED } else { RK4_OSCILLATORY };
+            let zeta = -l.re / l.norm();
+            let c = if zeta >= std::f64::consts::FRAC_1_SQRT_2 {
+                RK4_DAMPED
+            } else {
+                rk4_oscillatory(zeta)
+            };
             c / l.norm()
         })
-        .fold(f64::INFINITY, f64::min))
+        .fold(f64::INFINITY, f64::min)
 }

@@ -3,13 +3,15 @@
 //! Allocation-free after [`Workspace::new`].
 
 use super::ArmModel;
+use super::exponential::ExponentialBuffers;
 use super::point::{Frame, eval_point_inline};
 use crate::linalg::cholesky_solve_in_place;
 
 /// A derivative x, u, dist ↦ ẋ with the contract of [`ArmModel::deriv`].
 pub(crate) type DerivFn = fn(&ArmModel, &mut Workspace, &[f64], &[f64], &[f64], &mut [f64]) -> bool;
 
-/// Preallocated buffers for [`ArmModel::deriv`], [`ArmModel::energy`] and [`ArmModel::rk4_step`].
+/// Preallocated buffers for [`ArmModel::deriv`], [`ArmModel::energy`], [`ArmModel::rk4_step`] and
+/// [`ArmModel::exponential_step`].
 /// A workspace belongs to the arm it was made for (that arm's payload may change; its masses and
 /// shapes may not).
 #[derive(Debug, Clone)]
@@ -33,8 +35,9 @@ pub struct Workspace {
     /// M_c0 + m_p M_c1 for the payload `m_const_payload` it was last formed at (NaN: never).
     m_const: Vec<f64>,
     m_const_payload: f64,
-    stage: [Vec<f64>; 4],
-    xtmp: Vec<f64>,
+    pub(crate) stage: [Vec<f64>; 4],
+    pub(crate) xtmp: Vec<f64>,
+    pub(crate) exponential: ExponentialBuffers,
 }
 
 impl Workspace {
@@ -69,6 +72,7 @@ impl Workspace {
             m_const_payload: f64::NAN,
             stage: [vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]],
             xtmp: vec![0.0; ns],
+            exponential: ExponentialBuffers::new(arm),
         }
     }
 }

@@ -22,6 +22,7 @@
 
 mod build;
 mod dynamics;
+mod exponential;
 pub mod inertia;
 pub(crate) mod point;
 mod reference;

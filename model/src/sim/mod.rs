@@ -5,10 +5,12 @@
 //! * Start: at rest in the static equilibrium of θ = 0 at the nominal payload (vertical mounting: links
 //!   horizontal, deflected under gravity; holding that pose needs [`SimRig::u_hold`]).
 //! * [`SimRig::write`]: DAC saturation to its range and quantisation to its bits, then the plant advances
-//!   by dt with u held (zero-order hold) by fixed-step RK4 with ⌈dt/h_max⌉ substeps. h_max is the
-//!   minimum over the eigenvalues λ of the linearisation (at payload 0, nominal and maximum; Coulomb
-//!   slope included) of c/|λ|: c = 0.5 for oscillatory modes, so the stiffest mode is resolved, and
-//!   c = 1.0 for real or heavily damped ones (see `modes::rk4_substep_limit`).
+//!   by dt with u held (zero-order hold) by ⌈dt/h_max⌉ fixed steps of the [`Integrator`]: by default
+//!   RK4 with the friction slope integrated exactly ([`ArmModel::exponential_step`]). h_max is the
+//!   minimum over the eigenvalues λ of the linearisation (at payload 0, nominal and maximum; the
+//!   Coulomb slope only for [`Integrator::Rk4`]) of c/|λ|: c = 0.5 for oscillatory modes, so the
+//!   stiffest mode is resolved, and c = 1.0 for real or heavily damped ones (see
+//!   `modes::rk4_substep_limit`).
 //! * [`SimRig::read`]: the measurements (pots, tachos, strain gauges, see `sensors`) plus Gaussian noise of
 //!   each sensor's `noise_std`, converted to volts with its gain, clipped to the ADC range, quantised to its
 //!   bits, and converted back to the measurement's unit.
@@ -21,6 +23,17 @@ use crate::arm::{ArmModel, Workspace};
 use crate::config::Rig;
 use crate::{ModelError, Signal, sensors};
 use std::cell::RefCell;
+
+/// How [`SimRig::write`] integrates the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Exponential RK4 with the joints' friction slope integrated exactly
+    /// ([`ArmModel::exponential_step`]).
+    #[default]
+    Exponential,
+    /// Classical RK4 ([`ArmModel::rk4_step`]), friction explicit: a reference for accuracy studies.
+    Rk4,
+}
 
 /// The simulated rig.
 #[derive(Debug, Clone)]
@@ -47,6 +60,9 @@ pub struct SimRig {
     dac_lo: Vec<f64>,
     dac_hi: Vec<f64>,
     dac_levels: Vec<f64>,
+    integrator: Integrator,
+    /// The substep rule of each integrator, [Exponential, Rk4], s.
+    h_rule: [f64; 2],
     h_max: f64,
     rho: f64,
 }
@@ -71,15 +87,18 @@ impl SimRig {
         x[..arm.ndof].copy_from_slice(&z0);
 
         let mut rho: f64 = 0.0;
-        let mut h_max = f64::INFINITY;
+        let mut h_rule = [f64::INFINITY; 2];
         for p in [0.0, rig.payload, rig.payload_max] {
             let mut a = arm.clone();
             a.payload = p;
             rho = rho.max(crate::modes::stiffest_rate(rig, &a, &theta0)?);
-            h_max = h_max.min(crate::modes::rk4_substep_limit(rig, &a, &theta0)?);
+            h_rule[0] = h_rule[0].min(crate::modes::exponential_substep_limit(rig, &a, &theta0)?);
+            h_rule[1] = h_rule[1].min(crate::modes::rk4_substep_limit(rig, &a, &theta0)?);
         }
-        if !h_max.is_finite() {
-            h_max = 1e-3;
+        for h in &mut h_rule {
+            if !h.is_finite() {
+                *h = 1e-3;
+            }
         }
 
         let cm = sensors::c_m(rig, &arm);
@@ -130,7 +149,9 @@ impl SimRig {
                 .iter()
                 .map(|j| 2f64.powi(j.dac.bits as i32))
                 .collect(),
-            h_max,
+            integrator: Integrator::default(),
+            h_rule,
+            h_max: h_rule[0],
             rho,
             arm,
         })
@@ -195,9 +216,12 @@ impl SimRig {
         }
         let nsub = (dt / self.h_max).ceil().max(1.0) as usize;
         let h = dt / nsub as f64;
+        let step = match self.integrator {
+            Integrator::Exponential => ArmModel::exponential_step,
+            Integrator::Rk4 => ArmModel::rk4_step,
+        };
         for _ in 0..nsub {
-            self.arm
-                .rk4_step(&mut self.ws, &mut self.x, &self.u, &self.dist, h);
+            step(&self.arm, &mut self.ws, &mut self.x, &self.u, &self.dist, h);
         }
         self.t += dt;
     }
@@ -249,9 +273,19 @@ impl SimRig {
         &self.u_hold
     }
 
-    /// Largest RK4 substep used by [`SimRig::write`], s.
+    /// Largest substep used by [`SimRig::write`], s.
     pub fn max_substep(&self) -> f64 {
         self.h_max
+    }
+
+    /// Integrate with `integrator` from now on, at its substep rule (replaces any
+    /// [`SimRig::set_max_substep`]).
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.integrator = integrator;
+        self.h_max = match integrator {
+            Integrator::Exponential => self.h_rule[0],
+            Integrator::Rk4 => self.h_rule[1],
+        };
     }
 
     /// Use substeps of at most `h` seconds from now on instead of the rule's h_max (a fine-step
