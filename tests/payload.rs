@@ -143,7 +143,7 @@ fn perf(c: &Case, truth: f64, fixed: Option<f64>) -> Perf {
     let t = r.time();
     let k5 = t.iter().position(|&x| x >= 4.9).unwrap();
     let j = c.joints - 1;
-    let tip: Vec<f64> = summary.true_tip[k5..].iter().map(|v| v[j]).collect();
+    let tip: Vec<f64> = summary.true_tip(j).skip(k5).collect();
     let refs = r.by_role(ctl::run::Role::Ref(j)).unwrap().1;
     let m = step_metrics(&t[k5..], &refs[k5..], &tip, 0.02).expect("a step");
     let settling_s = m.settling_time.expect("settles");

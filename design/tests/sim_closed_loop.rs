@@ -128,7 +128,7 @@ fn run_and_tip(rig: &Rig, art: &Artifact, reference: &str, spec: &SimSpec) -> (R
     let r = Reference::parse(reference, &ReferenceContext::from_artifact(art)).unwrap();
     let (run, summary) = simulate_to_run(rig, art, r, spec).unwrap();
     assert_eq!(summary.faults, 0, "the controller faulted");
-    (run, summary.true_tip.iter().map(|t| t[0]).collect())
+    (run, summary.true_tip(0).collect())
 }
 
 /// Mean of the true tip angle minus the reference over t ≥ `from`.

@@ -47,6 +47,18 @@ pub(crate) const PREFIX_CONTROLLED: &str = "yc_";
 pub(crate) const PREFIX_SCHED: &str = "sched_";
 
 impl RunSchema {
+    /// How many values each group of a row holds, in [`super::RunRow::groups`]' order.
+    pub fn row_group_lens(&self) -> [usize; 6] {
+        [
+            self.joints.len(),
+            self.measurements.len(),
+            self.inputs.len(),
+            self.states.len(),
+            self.controlled.len(),
+            self.sched.len(),
+        ]
+    }
+
     /// The schema of a controller artifact: joints are named after the controlled positions
     /// (the first half of `controlled`), the scheduling point after the schedule axes.
     pub fn from_artifact(a: &crate::Artifact) -> Self {

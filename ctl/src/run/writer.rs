@@ -19,6 +19,36 @@ pub struct RunRow<'a> {
     pub payload_conf: f64,
 }
 
+impl<'a> RunRow<'a> {
+    /// The value groups in column order, after `t`.
+    pub fn groups(&self) -> [&'a [f64]; 6] {
+        [self.refs, self.y, self.u, self.xhat, self.yc, self.sched]
+    }
+
+    /// Every group has `schema`'s length ([`RunError::RowShape`] names the first that does not).
+    pub fn check(&self, schema: &RunSchema) -> Result<(), RunError> {
+        let expected = schema.row_group_lens();
+        let names = [
+            "refs",
+            "measurements",
+            "inputs",
+            "estimated states",
+            "controlled outputs",
+            "scheduling point",
+        ];
+        for ((group, values), expected) in names.into_iter().zip(self.groups()).zip(expected) {
+            if values.len() != expected {
+                return Err(RunError::RowShape {
+                    group,
+                    found: values.len(),
+                    expected,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Writes the header on creation, then one line per [`RunRow`]. Floats use Rust's shortest
 /// round-trip formatting (byte for byte what `{}` writes, produced by the faster
 /// [`super::float::push_f64`]): deterministic and exact when read back.
@@ -59,28 +89,11 @@ impl<W: Write> RunWriter<W> {
 
     /// Append one row; every group must have the schema's length.
     pub fn write_row(&mut self, row: &RunRow) -> Result<(), RunError> {
-        let s = &self.schema;
-        let groups: [(&'static str, &[f64], usize); 6] = [
-            ("refs", row.refs, s.joints.len()),
-            ("measurements", row.y, s.measurements.len()),
-            ("inputs", row.u, s.inputs.len()),
-            ("estimated states", row.xhat, s.states.len()),
-            ("controlled outputs", row.yc, s.controlled.len()),
-            ("scheduling point", row.sched, s.sched.len()),
-        ];
-        for (group, values, expected) in groups {
-            if values.len() != expected {
-                return Err(RunError::RowShape {
-                    group,
-                    found: values.len(),
-                    expected,
-                });
-            }
-        }
+        row.check(&self.schema)?;
         let line = &mut self.line;
         line.clear();
         push_f64(line, row.t);
-        for (_, values, _) in groups {
+        for values in row.groups() {
             for &v in values {
                 line.push(b',');
                 push_f64(line, v);

@@ -2,7 +2,7 @@
 //! the nonlinear plant under the controller, written as a run file (and optionally a plot).
 
 use crate::run::{RunSchema, RunWriter};
-use crate::simulate::{SimSpec, simulate};
+use crate::simulate::{SimSpec, WriterThread, simulate};
 use clap::{Args, ValueEnum};
 use ctl::{Reference, ReferenceContext};
 use std::path::PathBuf;
@@ -105,12 +105,13 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
 
     let file = std::fs::File::create(&args.output)
         .map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
-    let mut w = RunWriter::new(
+    // The CSV is formatted and written on a thread of its own, beside the simulation.
+    let mut w = WriterThread::spawn(RunWriter::new(
         std::io::BufWriter::new(file),
         RunSchema::from_artifact(&art),
-    )?;
+    )?)?;
     let summary = simulate(&rig, &art, reference, &spec, &mut w)?;
-    w.into_inner()?;
+    w.finish()?;
     println!(
         "{}: {} samples at {} s, {:.1} s simulated",
         args.output.display(),

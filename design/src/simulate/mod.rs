@@ -5,19 +5,26 @@
 //! Each sample k, at t = k·T_s: read the sensors, run the controller, write the voltages and
 //! advance the plant by T_s (zero-order hold). A fault latches: from then on the output is the
 //! safe 0 V and the fault word keeps its bits, as the daemon does.
+//!
+//! Every sample's row goes to a [`RowSink`]: a [`RunWriter`] formats it on the spot (in memory,
+//! for evaluation and tests); `design simulate` hands it to a [`WriterThread`], which formats and
+//! writes the file beside the simulation, the same bytes.
 
 use crate::run::{RunRow, RunSchema, RunWriter};
 use ctl::{Artifact, Reference, Runner};
 use model::{Rig, SimRig};
-use std::io::Write;
 
 mod examples;
 mod linear;
 mod payload_example;
+mod sink;
+mod writer_thread;
 
 pub use examples::{ServoExample, flex_example, servo_example};
 pub use linear::{LinearSim, simulate_linear};
 pub use payload_example::payload_panel;
+pub use sink::RowSink;
+pub use writer_thread::{BATCH_ROWS, WriterThread};
 
 /// What can go wrong before or while simulating.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +44,13 @@ pub enum SimError {
         value: f64,
         expected: &'static str,
     },
+    /// The thread writing the run file panicked.
+    #[error("the run writer thread panicked: {0}")]
+    WriterPanicked(String),
+    /// A row was handed to a run writer thread that had already failed (and whose error was
+    /// returned then).
+    #[error("the run writer thread stopped at an earlier error")]
+    WriterStopped,
 }
 
 /// How to run one simulation (the plant's fidelity is in the [`Rig`] itself).
@@ -102,8 +116,27 @@ pub struct SimSummary {
     pub faults: u32,
     /// Time of the first fault, s.
     pub first_fault_t: Option<f64>,
-    /// The plant's true tip angle of each joint at every sample (the run logs the estimate).
-    pub true_tip: Vec<Vec<f64>>,
+    /// Joints of the plant (tip angles per sample).
+    pub joints: usize,
+    /// The plant's true tip angle of each joint at every sample (the run logs the estimate),
+    /// sample after sample: read it with [`SimSummary::true_tip`].
+    true_tip: Vec<f64>,
+}
+
+impl SimSummary {
+    /// The true tip angle of `joint` at every sample, rad.
+    pub fn true_tip(&self, joint: usize) -> impl Iterator<Item = f64> + '_ {
+        assert!(
+            joint < self.joints,
+            "joint {joint} of a {}-joint plant",
+            self.joints
+        );
+        self.true_tip
+            .iter()
+            .skip(joint)
+            .step_by(self.joints)
+            .copied()
+    }
 }
 
 /// Checks that the artifact's channels are the rig's.
@@ -129,14 +162,15 @@ fn check_fit(rig: &Rig, sim: &SimRig, art: &Artifact) -> Result<(), SimError> {
     Ok(())
 }
 
-/// Simulates `rig` under the controller `art` following `reference`, writing every sample to
-/// `out` (a run file with [`RunSchema::from_artifact`]'s columns).
-pub fn simulate<W: Write>(
+/// Simulates `rig` under the controller `art` following `reference`, handing every sample to
+/// `out` (a [`RunWriter`], or a [`WriterThread`] around one, of [`RunSchema::from_artifact`]'s
+/// columns). An error of `out` stops the simulation.
+pub fn simulate<S: RowSink>(
     rig: &Rig,
     art: &Artifact,
     reference: Reference,
     spec: &SimSpec,
-    out: &mut RunWriter<W>,
+    out: &mut S,
 ) -> Result<SimSummary, SimError> {
     if !(spec.duration.is_finite() && spec.duration > 0.0) {
         return Err(SimError::Option {
@@ -206,13 +240,15 @@ pub fn simulate<W: Write>(
     let mut u = vec![0.0; m];
     let ts = art.ts;
     let samples = (spec.duration / ts).round() as usize;
+    let joints = art.joint_angle_measurement.len();
     let mut summary = SimSummary {
         samples,
         faults: 0,
         first_fault_t: None,
-        true_tip: Vec::with_capacity(samples),
+        joints,
+        true_tip: Vec::with_capacity(samples * joints),
     };
-    let mut tip = vec![0.0; art.joint_angle_measurement.len()];
+    let mut tip = vec![0.0; joints];
     let period_ns = ctl::runner::period_ns(ts);
     for k in 0..samples {
         // The daemon's clock arithmetic, so that the reference sees the same t as on the rig.
@@ -232,7 +268,7 @@ pub fn simulate<W: Write>(
         }
         sim.read(&mut y);
         sim.tip_angles(&mut tip);
-        summary.true_tip.push(tip.clone());
+        summary.true_tip.extend_from_slice(&tip);
         if k == 0 {
             runner.start(&y);
             if let Some(x) = &spec.estimator_start {
@@ -256,7 +292,7 @@ pub fn simulate<W: Write>(
             u.fill(0.0);
         }
         let c = runner.controller();
-        out.write_row(&RunRow {
+        out.push(&RunRow {
             t,
             refs: runner.reference(),
             y: &y,
