@@ -6,6 +6,8 @@
 //! (docs/model.md): exponential RK4, 2 modes, one substep per ms: 2.4e-5 and 3.0e-5 rad (seeds 7
 //! and 3); 3 modes, three substeps: 1.2e-6 rad. Classical RK4 at one substep would give 3.9e-4 rad,
 //! set by the friction-smoothing pole at h·|λ| = 1.87; at its own rule (two substeps) 2.2e-5.
+//! Every measurement (noise-free) must also stay within half its sensor's noise σ: 0.40 and
+//! 0.35 σ (2 modes, a tacho), 0.02 σ (3 modes).
 
 use ctl::{Artifact, Axis, AxisVar, Reference, ReferenceContext};
 use design::simulate::{SimSpec, simulate_to_run};
@@ -45,21 +47,31 @@ fn closed_loop_u(rig: &model::Rig, art: &Artifact, seed: u64) -> Vec<[f64; 2]> {
     u1.iter().zip(u2).map(|(a, b)| [*a, *b]).collect()
 }
 
-/// (max |tip error| rad, max |tip| rad) of the plant driven open loop by `u`, 1 ms a sample, by
-/// the simulator's integrator at substeps ≤ `h` against classical RK4 at ≤ `h`/10 (the integration
-/// error alone: in closed loop a difference far below the ADC step can flip a quantisation level
-/// and the two runs part by that noise).
-fn tip_error(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> (f64, f64) {
+/// The integration error of the plant driven open loop by `u`, 1 ms a sample: the simulator's
+/// integrator at substeps ≤ `h` against classical RK4 at ≤ `h`/10 (the integration error alone:
+/// in closed loop a difference far below the ADC step can flip a quantisation level and the two
+/// runs part by that noise).
+struct Fidelity {
+    /// max |tip error|, rad, and max |tip|, rad.
+    tip_error: f64,
+    tip_size: f64,
+    /// max over the measurements (pots, tachos, gauges, noise-free) of |error| / noise σ.
+    measurement_error_in_sigma: f64,
+}
+
+fn fidelity(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> Fidelity {
     let run = |h: f64, integrator: Integrator| {
         let mut sim = model::SimRig::new(rig, 7).unwrap();
         sim.set_integrator(integrator);
         sim.set_max_substep(h);
+        let c_m = model::sensors::c_m(rig, sim.arm());
         let mut tip = [0.0; 2];
         u.iter()
             .map(|uk| {
                 sim.write(uk, 1e-3);
                 sim.tip_angles(&mut tip);
-                tip
+                let y = &c_m * nalgebra::DVector::from_column_slice(sim.state());
+                (tip, y)
             })
             .collect::<Vec<_>>()
     };
@@ -67,15 +79,25 @@ fn tip_error(rig: &model::Rig, u: &[[f64; 2]], h: f64) -> (f64, f64) {
         run(h, Integrator::default()),
         run(h / 10.0, Integrator::Rk4),
     );
-    let mut err = 0.0f64;
-    let mut size = 0.0f64;
-    for (a, b) in coarse.iter().zip(&fine) {
-        for (x, y) in a.iter().zip(b) {
-            err = err.max((x - y).abs());
-            size = size.max(y.abs());
+    let sigma: Vec<f64> = model::sensors::measurement_sensors(rig)
+        .iter()
+        .map(|s| s.noise_std)
+        .collect();
+    let mut f = Fidelity {
+        tip_error: 0.0,
+        tip_size: 0.0,
+        measurement_error_in_sigma: 0.0,
+    };
+    for ((tip_a, y_a), (tip_b, y_b)) in coarse.iter().zip(&fine) {
+        for (x, y) in tip_a.iter().zip(tip_b) {
+            f.tip_error = f.tip_error.max((x - y).abs());
+            f.tip_size = f.tip_size.max(y.abs());
+        }
+        for ((a, b), s) in y_a.iter().zip(y_b.iter()).zip(&sigma) {
+            f.measurement_error_in_sigma = f.measurement_error_in_sigma.max((a - b).abs() / s);
         }
     }
-    (err, size)
+    f
 }
 
 #[test]
@@ -91,12 +113,20 @@ fn rule_substeps_track_a_ten_times_finer_rk4_on_the_standard_move() {
             assert_eq!(h, 1e-3, "the shipped rig takes one substep per millisecond");
         }
         let u = closed_loop_u(&rig, &art, seed);
-        let (err, size) = tip_error(&rig, &u, h);
-        eprintln!("{modes} modes, seed {seed}, h = {h:e} s: tip error {err:e} rad of {size}");
+        let f = fidelity(&rig, &u, h);
+        let (err, size, in_sigma) = (f.tip_error, f.tip_size, f.measurement_error_in_sigma);
+        eprintln!(
+            "{modes} modes, seed {seed}, h = {h:e} s: tip error {err:e} rad of {size}, \
+             measurement error {in_sigma:.3} σ"
+        );
         assert!(size > 0.29, "the arm moved by {size} rad");
         assert!(
             err < 5e-5,
             "{modes} modes, seed {seed}: tip error {err:e} rad"
+        );
+        assert!(
+            in_sigma < 0.5,
+            "{modes} modes, seed {seed}: a measurement off by {in_sigma} of its noise σ"
         );
     }
 }

@@ -119,8 +119,11 @@ impl Backend for SimBackend {
         if self.forced.is_forced() {
             self.held.fill(0.0);
         }
-        let n = periods.min(super::MAX_ELAPSED_PERIODS);
-        self.rig.write(&self.held, self.dt * n as f64);
+        // Period by period: the plant moves exactly as the skipped writes of the held output
+        // would have moved it (one long write would take other substeps).
+        for _ in 0..periods.min(super::MAX_ELAPSED_PERIODS) {
+            self.rig.write(&self.held, self.dt);
+        }
     }
 }
 
