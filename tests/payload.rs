@@ -224,8 +224,8 @@ fn performance_with_the_estimator_is_that_of_the_true_payload_1dof() {
 }
 
 /// Converges on a step, then stands still for `rest_s` with the sensors' noise; asserts that
-/// neither the estimate nor the scheduled payload drifts by 2 % of the range. Returns the run
-/// and the true payload.
+/// neither the estimate nor the scheduled payload drifts by 2 % of the range, and that the
+/// schedule moves in at most 1 % of the samples at rest. Returns the run and the true payload.
 fn check_standstill(c: &Case, rest_s: f64) -> (Run, f64) {
     let truth = 0.6 * payload_max(c);
     let (r, _) = run(c, "step:0.5@0.5", &sim(5.0 + rest_s, truth, None));
@@ -247,6 +247,14 @@ fn check_standstill(c: &Case, rest_s: f64) -> (Run, f64) {
         sched[k5]
     );
     assert!(drift(est) < 0.02 * range && drift(sched) < 0.02 * range);
+    // The schedule holds still, not re-interpolated every sample for the estimate's jitter
+    // below `SCHEDULE_RESOLUTION` (the 2DOF estimate moves with the elbow pot's noise).
+    let moves = sched[k5..].windows(2).filter(|w| w[0] != w[1]).count();
+    eprintln!(
+        "   the schedule moved in {moves} of {} samples at rest",
+        t.len() - k5
+    );
+    assert!(moves * 100 <= t.len() - k5, "{moves} moves at rest");
     (r, truth)
 }
 

@@ -15,6 +15,9 @@ fn omega2(m: f64) -> f64 {
     400.0 * 0.05 / (0.05 + m)
 }
 
+/// How close the schedule follows the estimate: `SCHEDULE_RESOLUTION` of the table's 0–0.4 kg.
+const FOLLOW: f64 = ctl::payload::SCHEDULE_RESOLUTION * 0.4 + 1e-12;
+
 fn controller() -> Controller {
     let masses: Vec<f64> = (0..41).map(|k| 0.01 * k as f64).collect();
     let table: Vec<f64> = masses.iter().map(|&m| omega2(m)).collect();
@@ -79,8 +82,8 @@ fn the_fitted_frequency_gives_the_payload_and_the_schedule_follows_rate_limited(
             "truth {truth}: {est}"
         );
         assert!(
-            (sched - est).abs() < 1e-9,
-            "the schedule reached the estimate"
+            (sched - est).abs() <= FOLLOW,
+            "the schedule reached the estimate: {sched} for {est}"
         );
         // Rate limit: the scheduled payload never moved faster than rate_max (range per s).
         let max_step = out
@@ -125,7 +128,7 @@ fn an_override_fixes_the_payload_and_a_release_hands_it_back() {
     assert!(!c.payload_overridden());
     // Released: it moves back to the estimate, rate-limited (0.4 kg/s), bumpless.
     assert!((out[0].1 - 0.4).abs() <= 0.4 * TS + 1e-12);
-    assert!((out[out.len() - 1].1 - c.payload_estimate()).abs() < 1e-9);
+    assert!((out[out.len() - 1].1 - c.payload_estimate()).abs() <= FOLLOW);
 }
 
 #[test]

@@ -35,8 +35,9 @@
 //! The fit advances only while the filtered strain oscillates above `excitation_min`: at rest, or
 //! while nothing excites the mode, θ and P are frozen, so the estimate cannot drift. Its confidence
 //! is 1/(1 + (σ/σ_ok)²), σ the standard deviation of the mass from P and the fit's error variance.
-//! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, and only
-//! while the confidence is at least `conf_min`; an operator override fixes it instead.
+//! The payload handed to the schedule moves towards the estimate at most `rate_max` kg/s, only
+//! while the confidence is at least `conf_min`, and only once the two differ by more than
+//! [`SCHEDULE_RESOLUTION`] of the table's payload span; an operator override fixes it instead.
 //!
 //! **Vertical mounting** ([`PayloadEstimator::for_artifact`] finds it from the operating points'
 //! static strain, [`bends_under_gravity`]): gravity's bending moment at the gauge,
@@ -106,6 +107,12 @@ pub const HALF_CYCLE_MAX: f64 = 1.6;
 pub const CLIP_MARGIN: f64 = 0.005;
 /// Filter time constants (1/bandwidth) the fit stays held after a clipped reading.
 pub const CLIP_HOLD: f64 = 8.0;
+/// Fraction of the table's payload span by which the estimate must differ from the scheduled
+/// payload before the schedule follows it. At rest the fit is frozen, but its mass still moves
+/// with the elbow angle's pot noise through the table (≈ 3e-8 kg a sample on the 2DOF rig):
+/// followed, that re-interpolated the schedule's inner axis every sample for nothing. 1e-4
+/// (25 mg on the shipped 0–0.25 kg axis) is far below what changes a gain.
+pub const SCHEDULE_RESOLUTION: f64 = 1e-4;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -141,6 +148,8 @@ pub struct PayloadEstimator {
     sigma_ok: f64,
     conf_min: f64,
     step_max: f64,
+    /// [`SCHEDULE_RESOLUTION`] of the table's payload span, kg.
+    resolution: f64,
     xs: [f64; ORDER],
     xr: [[f64; ORDER]; MAX_DRIVES],
     /// Filter states of the centripetal drives.
@@ -225,6 +234,7 @@ impl PayloadEstimator {
             sigma_ok: p.sigma_ok,
             conf_min: p.conf_min,
             step_max: p.rate_max * ts,
+            resolution: SCHEDULE_RESOLUTION * (p.table_payload[np - 1] - p.table_payload[0]),
             xs: [0.0; ORDER],
             xr: [[0.0; ORDER]; MAX_DRIVES],
             xc: [[0.0; ORDER]; CONVECTIVE],
@@ -306,9 +316,9 @@ impl PayloadEstimator {
         match fixed {
             Some(kg) => self.scheduled = kg,
             None => {
-                if self.confidence >= self.conf_min {
-                    let d = (self.estimate - self.scheduled).clamp(-self.step_max, self.step_max);
-                    self.scheduled += d;
+                let off = self.estimate - self.scheduled;
+                if self.confidence >= self.conf_min && off.abs() > self.resolution {
+                    self.scheduled += off.clamp(-self.step_max, self.step_max);
                 }
             }
         }
