@@ -1,27 +1,12 @@
 //! `design robustness` (Monte Carlo reproducibility) and `design report` (the files it writes).
 
-use ctl::Artifact;
+#[path = "support/shipped.rs"]
+mod shipped;
+
+use shipped::{art_1dof, cfg};
+
 use design::report::{ReportSpec, report};
 use design::robust::{Perturbation, RobustSpec, robustness};
-use design::synth::{Design, synth_rig};
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
-
-fn cfg(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../configs")
-        .join(name)
-}
-
-fn art() -> &'static Artifact {
-    static A: OnceLock<Artifact> = OnceLock::new();
-    A.get_or_init(|| {
-        let d = Design::load(&cfg("design-1dof.toml")).unwrap();
-        synth_rig(&cfg("rig1dof-horizontal.toml"), &d)
-            .unwrap()
-            .artifact
-    })
-}
 
 fn spec(seed: u64) -> RobustSpec {
     RobustSpec {
@@ -36,17 +21,17 @@ fn spec(seed: u64) -> RobustSpec {
 #[test]
 fn robustness_is_reproducible_and_independent_of_threads() {
     let rig = model::load_rig(&cfg("rig1dof-horizontal.toml")).unwrap();
-    let a = robustness(&rig, art(), &spec(5)).unwrap();
+    let a = robustness(&rig, art_1dof(), &spec(5)).unwrap();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
-    let b = one.install(|| robustness(&rig, art(), &spec(5)).unwrap());
+    let b = one.install(|| robustness(&rig, art_1dof(), &spec(5)).unwrap());
     assert_eq!(a.stats, b.stats);
-    let c = robustness(&rig, art(), &spec(6)).unwrap();
+    let c = robustness(&rig, art_1dof(), &spec(6)).unwrap();
     assert_ne!(a.stats, c.stats);
     // The draws cover what they claim: payload in the schedule's range, factors within ±10 %.
-    let (lo, hi) = design::robust::payload_range(art(), &rig);
+    let (lo, hi) = design::robust::payload_range(art_1dof(), &rig);
     for t in &a.trials {
         assert!((lo..=hi).contains(&t.payload));
         for f in t
@@ -80,10 +65,10 @@ fn robustness_refuses_a_bad_reference() {
     let rig = model::load_rig(&cfg("rig1dof-horizontal.toml")).unwrap();
     let mut s = spec(1);
     s.reference = "stp:1".into();
-    assert!(robustness(&rig, art(), &s).is_err());
+    assert!(robustness(&rig, art_1dof(), &s).is_err());
     s.reference = "step:0.5".into();
     s.trials = 0;
-    assert!(robustness(&rig, art(), &s).is_err());
+    assert!(robustness(&rig, art_1dof(), &s).is_err());
 }
 
 #[test]

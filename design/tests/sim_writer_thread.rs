@@ -2,57 +2,44 @@
 //! bytes as the single-threaded [`RunWriter`], partial last batch included, and a writer that
 //! fails or panics stops the simulation with its error instead of hanging or simulating on.
 
-use ctl::{Artifact, Reference, ReferenceContext};
+#[path = "support/shipped.rs"]
+mod shipped;
+
+use shipped::{art_1dof, cfg};
+
+use ctl::{Reference, ReferenceContext};
 use design::run::{RunError, RunRow, RunSchema, RunWriter};
 use design::simulate::{BATCH_ROWS, RowSink, SimError, SimSpec, WriterThread, simulate};
-use design::synth::{Design, synth_rig};
 use model::Rig;
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
-
-fn cfg(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../configs")
-        .join(name)
-}
+use std::path::Path;
 
 fn rig() -> Rig {
     model::load_rig(&cfg("rig1dof-horizontal.toml")).unwrap()
 }
 
-fn art() -> &'static Artifact {
-    static A: OnceLock<Artifact> = OnceLock::new();
-    A.get_or_init(|| {
-        let d = Design::load(&cfg("design-1dof.toml")).unwrap();
-        synth_rig(&cfg("rig1dof-horizontal.toml"), &d)
-            .unwrap()
-            .artifact
-    })
-}
-
 fn reference() -> Reference {
-    Reference::parse("step:0.5@0.1", &ReferenceContext::from_artifact(art())).unwrap()
+    Reference::parse("step:0.5@0.1", &ReferenceContext::from_artifact(art_1dof())).unwrap()
 }
 
 /// A simulation of `rows` samples.
 fn spec(rows: usize) -> SimSpec {
-    SimSpec::new(rows as f64 * art().ts, 7)
+    SimSpec::new(rows as f64 * art_1dof().ts, 7)
 }
 
 fn writer<W: Write>(out: W) -> RunWriter<W> {
-    RunWriter::new(out, RunSchema::from_artifact(art())).unwrap()
+    RunWriter::new(out, RunSchema::from_artifact(art_1dof())).unwrap()
 }
 
 fn inline_bytes(rows: usize) -> Vec<u8> {
     let mut w = writer(Vec::new());
-    simulate(&rig(), art(), reference(), &spec(rows), &mut w).unwrap();
+    simulate(&rig(), art_1dof(), reference(), &spec(rows), &mut w).unwrap();
     w.into_inner().unwrap()
 }
 
 fn threaded_bytes(rows: usize, batch_rows: usize) -> Vec<u8> {
     let mut w = WriterThread::with_batch_rows(writer(Vec::new()), batch_rows).unwrap();
-    let summary = simulate(&rig(), art(), reference(), &spec(rows), &mut w).unwrap();
+    let summary = simulate(&rig(), art_1dof(), reference(), &spec(rows), &mut w).unwrap();
     assert_eq!(summary.samples, rows);
     w.finish().unwrap()
 }
@@ -72,7 +59,7 @@ fn design_simulate_writes_the_inline_bytes() {
     let dir = std::env::temp_dir().join(format!("flexarm-writer-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (ctl_bin, csv) = (dir.join("ctl1.bin"), dir.join("run.csv"));
-    ctl::save(&ctl_bin, art()).unwrap();
+    ctl::save(&ctl_bin, art_1dof()).unwrap();
     let rows = BATCH_ROWS * 7 / 2;
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_design"))
         .arg("simulate")
@@ -80,7 +67,7 @@ fn design_simulate_writes_the_inline_bytes() {
         .arg("--controller")
         .arg(&ctl_bin)
         .args(["--reference", "step:0.5@0.1", "--seed", "7", "--duration"])
-        .arg((rows as f64 * art().ts).to_string())
+        .arg((rows as f64 * art_1dof().ts).to_string())
         .arg("-o")
         .arg(&csv)
         .output()
@@ -135,7 +122,7 @@ fn fail_after(bytes: usize, panic: bool, batch_rows: usize) -> (SimError, usize)
         rows: 0,
     };
     let spec = SimSpec::new(1000.0, 7);
-    let err = simulate(&rig(), art(), reference(), &spec, &mut sink).unwrap_err();
+    let err = simulate(&rig(), art_1dof(), reference(), &spec, &mut sink).unwrap_err();
     (err, sink.rows)
 }
 
@@ -170,7 +157,7 @@ fn a_failure_in_the_last_partial_batch_is_returned_by_finish() {
         panic: false,
     };
     let mut w = WriterThread::with_batch_rows(writer(out), 16).unwrap();
-    simulate(&rig(), art(), reference(), &spec(10), &mut w).unwrap();
+    simulate(&rig(), art_1dof(), reference(), &spec(10), &mut w).unwrap();
     let err = w.finish().unwrap_err();
     assert!(err.to_string().contains("test disk full"), "{err}");
 }
@@ -207,7 +194,7 @@ fn design_simulate_to_a_full_disk_fails_with_exit_2() {
     let dir = std::env::temp_dir().join(format!("flexarm-writer-full-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ctl_bin = dir.join("ctl1.bin");
-    ctl::save(&ctl_bin, art()).unwrap();
+    ctl::save(&ctl_bin, art_1dof()).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_design"))
         .arg("simulate")
         .arg(cfg("rig1dof-horizontal.toml"))
