@@ -588,7 +588,8 @@ const VERTICAL_1DOF: VerticalGoal = VerticalGoal {
 /// checks ran at before, passed them on the simulator's earlier RK4 plant; 3, 5 and 7 did not).
 /// Four cases fail at 1 of the 20 seeds: the standard step at 0.075 and at 0.15 kg (seed 19: no
 /// confidence and outside 10 % at the end, the schedule held at the nominal payload); the
-/// shoulder alone at 0.075 kg (seed 4: confident at +54 %, the schedule led to +28 %) and at
+/// shoulder alone at 0.075 kg (seed 4: confident from 1.1 s while its estimate swings from +6 %
+/// to +54 %, then +21 % with confidence 0.95 to the end, the schedule following it) and at
 /// 0.15 kg (seed 10: confident at +12.4 %). Elsewhere the shoulder alone is confident at up to
 /// +11.7 % (0.15 kg) and at the table's top (+11.1 %, 0.225 kg): a bias, in part gravity's
 /// geometric stiffness, which the table leaves out (docs/payload.md), hence 12 %. The standard
