@@ -6,10 +6,7 @@
 
 mod common;
 use model::Integrator;
-use model::arm::{ArmModel, Workspace};
-
-/// One integrator step of the arm, as `ArmModel::rk4_step` and `ArmModel::exponential_step`.
-type ArmStep = fn(&ArmModel, &mut Workspace, &mut [f64], &[f64], &[f64], f64) -> bool;
+use model::arm::{ArmModel, ArmStep, Workspace};
 
 /// max |x_h − x_fine| / max |x_fine − x0| after `t` seconds of `integrator` at the simulator's
 /// h_max for it, with u = 0.3 V from x0.
@@ -26,10 +23,7 @@ fn error_vs_fine(s: &model::SimRig, integrator: Integrator, x0: &[f64], t: f64) 
     };
     let mut s = s.clone();
     s.set_integrator(integrator);
-    let step: ArmStep = match integrator {
-        Integrator::Exponential => ArmModel::exponential_step,
-        Integrator::Rk4 => ArmModel::rk4_step,
-    };
+    let step = integrator.step();
     // A step that divides t: the simulator's ⌈dt/h_max⌉ substeps per millisecond.
     let h = 1e-3 / (1e-3 / s.max_substep()).ceil();
     let (coarse, fine) = (run(h, step), run(h / 8.0, ArmModel::rk4_step));

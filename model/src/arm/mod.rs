@@ -28,6 +28,10 @@ pub(crate) mod point;
 mod reference;
 
 pub use dynamics::Workspace;
+
+/// One fixed step of the arm, x ← x(t + h) with u and the disturbance held: the signature of
+/// [`ArmModel::rk4_step`] and [`ArmModel::exponential_step`] (false: M lost definiteness).
+pub type ArmStep = fn(&ArmModel, &mut Workspace, &mut [f64], &[f64], &[f64], f64) -> bool;
 pub use inertia::{FloatingFrame, LinkInertia};
 
 use crate::actuator::Actuator;

@@ -8,9 +8,9 @@
 //!   by dt with u held (zero-order hold) by ⌈dt/h_max⌉ fixed steps of the [`Integrator`]: by default
 //!   RK4 with the friction slope integrated exactly ([`ArmModel::exponential_step`]). h_max is the
 //!   minimum over the eigenvalues λ of the linearisation (at payload 0, nominal and maximum; the
-//!   Coulomb slope only for [`Integrator::Rk4`]) of c/|λ|: c = 0.5 for oscillatory modes, so the
-//!   stiffest mode is resolved, and c = 1.0 for real or heavily damped ones (see
-//!   `modes::rk4_substep_limit`).
+//!   Coulomb slope only for [`Integrator::Rk4`]) of c/|λ|: c in [0.5, 0.65] for oscillatory modes
+//!   by their damping (`modes::rk4_oscillatory`), so the stiffest mode is resolved, and c = 1.0 for
+//!   real or heavily damped ones (see `modes::rk4_substep_limit`).
 //! * [`SimRig::read`]: the measurements (pots, tachos, strain gauges, see `sensors`) plus Gaussian noise of
 //!   each sensor's `noise_std`, converted to volts with its gain, clipped to the ADC range, quantised to its
 //!   bits, and converted back to the measurement's unit.
@@ -19,7 +19,7 @@ mod rng;
 
 pub use rng::Rng;
 
-use crate::arm::{ArmModel, Workspace};
+use crate::arm::{ArmModel, ArmStep, Workspace};
 use crate::config::Rig;
 use crate::{ModelError, Signal, sensors};
 use std::cell::RefCell;
@@ -33,6 +33,16 @@ pub enum Integrator {
     Exponential,
     /// Classical RK4 ([`ArmModel::rk4_step`]), friction explicit: a reference for accuracy studies.
     Rk4,
+}
+
+impl Integrator {
+    /// The arm's step function of this integrator.
+    pub fn step(self) -> ArmStep {
+        match self {
+            Integrator::Exponential => ArmModel::exponential_step,
+            Integrator::Rk4 => ArmModel::rk4_step,
+        }
+    }
 }
 
 /// The simulated rig.
@@ -216,10 +226,7 @@ impl SimRig {
         }
         let nsub = (dt / self.h_max).ceil().max(1.0) as usize;
         let h = dt / nsub as f64;
-        let step = match self.integrator {
-            Integrator::Exponential => ArmModel::exponential_step,
-            Integrator::Rk4 => ArmModel::rk4_step,
-        };
+        let step = self.integrator.step();
         for _ in 0..nsub {
             step(&self.arm, &mut self.ws, &mut self.x, &self.u, &self.dist, h);
         }
