@@ -32,10 +32,9 @@ fn dry_run(rig: &str, design_file: &str, seconds: f64) {
 fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
     let dir = std::env::temp_dir().join(unique_name("flexarm-dry-run"));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut art = synthesise_coarse(&format!("{rig}.toml"), design_file, 5);
-    // A rig name of its own: services of parallel tests must not meet.
+    let art = synthesise_coarse(&format!("{rig}.toml"), design_file, 5);
+    // Services of their own: parallel tests must not meet.
     let name = unique_name(rig);
-    art.provenance.rig = name.clone();
     let _guard = Services(name.clone());
     let ctl_bin = dir.join("ctl.bin");
     ctl::save(&ctl_bin, &art).unwrap();
@@ -61,7 +60,9 @@ fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
         .spawn()
         .unwrap();
     let mut rtd = Command::new(workspace_bin("rtd"));
-    rtd.arg("--controller").arg(&ctl_bin);
+    rtd.arg("--controller")
+        .arg(&ctl_bin)
+        .args(["--telemetry-name", &name]);
     match &io {
         Io::Sim => rtd.arg("--sim").arg(config(&format!("{rig}.toml"))),
         Io::Comedi(env) => rtd

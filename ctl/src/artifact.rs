@@ -138,6 +138,10 @@ pub struct Provenance {
     pub rig: String,
     /// Hex digest of the rig and design configuration text.
     pub config_digest: String,
+    /// The physics digest of the rig it was designed for (`model::Rig::physics_digest`), which
+    /// the daemon checks against the rig file it is started with; empty for a design from a
+    /// user's own model (`design synth --model`), which only an operator override may run.
+    pub rig_digest: String,
     pub tool_version: String,
 }
 
@@ -154,6 +158,10 @@ pub struct Artifact {
     pub controlled: Vec<Signal>,
     /// Which measurement carries each joint's angle (for the schedule and joint limits).
     pub joint_angle_measurement: Vec<usize>,
+    /// How many of the last states are the estimator's input disturbances (0 or one per input).
+    /// The plant is the rest: `a_d = [A B; 0 I]`, `b_d = [B; 0]`, `c_m = [C 0]`, which is how
+    /// the certificate is recomputed from the artifact's own matrices (`crate::verify`).
+    pub disturbance_states: usize,
     pub integral: bool,
     /// 1 to 3 axes; `points` are ordered row-major over them (the last axis varies fastest).
     pub axes: Vec<Axis>,

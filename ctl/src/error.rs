@@ -50,6 +50,12 @@ pub enum CtlError {
     /// The artifact decodes but is not a usable controller; the message names field, point, value.
     #[error("invalid artifact: {0}")]
     Invalid(String),
+    /// The recomputed stability certificate refuses the artifact (`crate::verify`).
+    #[error("certificate: {0}")]
+    Certificate(String),
+    /// The artifact does not fit the rig it is to run on (`crate::verify::bind`).
+    #[error("not for rig {rig:?}: {message}")]
+    Rig { rig: String, message: String },
     /// A reference spec string does not parse.
     #[error("reference spec {spec:?}: {message}")]
     Spec { spec: String, message: String },

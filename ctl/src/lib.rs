@@ -11,6 +11,8 @@
 //! - [`reference`]: reference signals, their spec grammar and the [`ReferenceShaper`];
 //! - [`run`]: the run CSV that `design simulate` and `rtd-log` write and `design evaluate`/`plot`
 //!   read ([`run::RunSchema`], [`run::RunWriter`], [`run::Run`]);
+//! - [`verify`]: before an artifact may run: the certificate recomputed from its own matrices and
+//!   the binding to the rig file (identity, signals, an envelope it may only narrow);
 //! - [`testing`]: an [`testing::ArtifactBuilder`] for hand-built artifacts in tests.
 //!
 //! ```
@@ -34,6 +36,7 @@ pub mod runner;
 pub mod runtime;
 pub mod testing;
 pub mod validate;
+pub mod verify;
 
 pub use artifact::{
     Artifact, Axis, AxisVar, GridPoint, Limits, Mat, PayloadEstimation, Provenance, Signal,

@@ -152,6 +152,7 @@ impl ArtifactBuilder {
             provenance: Provenance {
                 rig: "test".to_string(),
                 config_digest: "0".repeat(16),
+                rig_digest: String::new(),
                 tool_version: "testing".to_string(),
             },
             ts: self.ts,
@@ -165,6 +166,7 @@ impl ArtifactBuilder {
             joint_angle_measurement: (0..self.c)
                 .map(|j| j.min(self.p.saturating_sub(1)))
                 .collect(),
+            disturbance_states: 0,
             integral: self.integral,
             axes: self.axes.clone(),
             points,
@@ -210,4 +212,39 @@ pub fn payload_estimation(
         rate_max: range,
         start: table_payload[0],
     }
+}
+
+/// Makes a hand-built artifact one that `rtd` may run on `rig`: the rig's name, physics digest,
+/// signal names and joint-angle channels, and every limit narrowed into the rig's envelope
+/// (dimensions must already match the rig's).
+pub fn fit_to_rig(a: &mut Artifact, rig: &model::config::Rig) {
+    a.provenance.rig = rig.name.clone();
+    a.provenance.rig_digest = rig.physics_digest();
+    let sig = |s: model::Signal| Signal {
+        name: s.name,
+        unit: s.unit,
+    };
+    a.measurements = model::sensors::measurement_signals(rig)
+        .into_iter()
+        .map(sig)
+        .collect();
+    a.inputs = model::sensors::input_signals(rig)
+        .into_iter()
+        .map(sig)
+        .collect();
+    a.joint_angle_measurement = (0..rig.n_joints()).collect();
+    let e = rig.envelope();
+    let l = &mut a.limits;
+    let narrow = |v: &mut Vec<f64>, bound: &[f64], upper: bool| {
+        for (x, b) in v.iter_mut().zip(bound) {
+            *x = if upper { x.min(*b) } else { x.max(*b) };
+        }
+    };
+    narrow(&mut l.u_min, &e.u_min, false);
+    narrow(&mut l.u_max, &e.u_max, true);
+    narrow(&mut l.joint_min, &e.joint_min, false);
+    narrow(&mut l.joint_max, &e.joint_max, true);
+    narrow(&mut l.rate_max, &e.rate_max, true);
+    narrow(&mut l.y_min, &e.y_min, false);
+    narrow(&mut l.y_max, &e.y_max, true);
 }

@@ -126,6 +126,12 @@ fn check_header_fields(a: &Artifact, d: Dims) -> Result<(), CtlError> {
             d.n, d.m, d.p
         )));
     }
+    if a.disturbance_states != 0 && a.disturbance_states != d.m || a.disturbance_states >= d.n {
+        return Err(invalid(format!(
+            "disturbance_states = {}, expected 0 or one per input ({}) and fewer than the {} states",
+            a.disturbance_states, d.m, d.n
+        )));
+    }
     if a.controlled.is_empty() || a.controlled.len() % 2 == 1 {
         return Err(invalid(format!(
             "controlled has {} signals, expected 2 per joint (positions then velocities)",
@@ -232,6 +238,13 @@ fn check_limits(a: &Artifact, d: Dims) -> Result<(), CtlError> {
                 )));
             }
         }
+    }
+    // The safe output is 0 V: a range without it can neither hold the arm nor fail safe.
+    if let Some(k) = (0..d.m).find(|&k| !(l.u_min[k] <= 0.0 && 0.0 <= l.u_max[k])) {
+        return Err(invalid(format!(
+            "limits.u_min[{k}] = {} .. limits.u_max[{k}] = {} does not contain 0 V, the safe output",
+            l.u_min[k], l.u_max[k]
+        )));
     }
     check_vec("limits.rate_max", &l.rate_max, d.c)?;
     if let Some(k) = l.rate_max.iter().position(|&r| r <= 0.0) {

@@ -45,6 +45,7 @@ fn meta() -> Meta {
     };
     Meta {
         rig: "scalar test plant".into(),
+        rig_digest: String::new(),
         digest: "0".into(),
         states: vec!["x".into()],
         inputs: vec![s("u", "V")],

@@ -87,6 +87,7 @@ fn inspect_json_has_exactly_the_documented_keys() {
             "limits",
             "points",
             "rig",
+            "rig_digest",
             "ts",
             "worst_rho"
         ]

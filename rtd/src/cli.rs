@@ -85,6 +85,13 @@ pub struct Cli {
     #[arg(long)]
     pub allow_root: bool,
 
+    /// Operator override: run a controller designed for another rig or from a user's own model
+    /// (`design synth --model`). Its rig name, physics digest and signal names are then not
+    /// compared with the rig file (the override is logged); dimensions, joint-angle channels,
+    /// the envelope and the recomputed certificate still are.
+    #[arg(long)]
+    pub foreign_controller: bool,
+
     /// Fault when a measurement reads bit-identical for this many samples in a row (a frozen
     /// sensor or converter; 0: off). Needs sensor noise of at least ~1 ADC step (docs/faults.md).
     #[arg(long, value_name = "N", default_value_t = 0)]
@@ -101,6 +108,11 @@ pub struct Cli {
     /// Do not create the iceoryx2 services.
     #[arg(long)]
     pub no_telemetry: bool,
+
+    /// Publish under flexarm/NAME/ instead of the rig's name (tests and dry runs that must not
+    /// meet another daemon's services; `rtd-log --rig NAME` follows it).
+    #[arg(long, value_name = "NAME", conflicts_with = "no_telemetry")]
+    pub telemetry_name: Option<String>,
 
     /// Stay armed (safe output) until a start command arrives.
     #[arg(long)]
@@ -202,6 +214,7 @@ impl Cli {
             reference: self.reference.clone(),
             seed: self.seed,
             plant_payload: self.plant_payload,
+            foreign_controller: self.foreign_controller,
             rt: RtOptions {
                 duration: self.duration,
                 fast: self.fast,
@@ -249,8 +262,9 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
     })?;
     tracing::info!("[ 0/10] {:<34} ok: {privs}", "drop privileges");
     if !cli.no_telemetry {
-        // Services live under flexarm/<rig>/, the rig the artifact names (resolved in run()).
-        opts.rt.telemetry_rig = Some(String::new());
+        // Services live under flexarm/<rig>/, the rig the artifact names (resolved in run()),
+        // unless given a name of their own.
+        opts.rt.telemetry_rig = Some(cli.telemetry_name.clone().unwrap_or_default());
     }
     let summary = daemon::run(&opts)?;
     let o = &summary.outcome;

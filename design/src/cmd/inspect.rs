@@ -9,13 +9,21 @@ use std::process::ExitCode;
 
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example:\n  design inspect ctl.bin --json | jq '.points[0].k_c'\n\n\
-JSON keys: format_version, ts, rig, axes [{name, grid}], worst_rho, limits, points [{at {axis: value}, \
+    after_help = "Examples:\n  design inspect ctl.bin --json | jq '.points[0].k_c'\n  \
+design inspect ctl.bin --rig configs/rig1dof-horizontal.toml   # would rtd run it on this rig?\n\n\
+The artifact is verified as rtd verifies it: the closed-loop spectral radius of every grid point \
+and midpoint is recomputed from its own matrices (and with --rig, it is bound to the rig file: \
+name, physics digest, signals, envelope); a refused artifact exits 2 with the reason.\n\n\
+JSON keys: format_version, ts, rig, rig_digest, axes [{name, grid}], worst_rho, \
+recomputed {grid_rho, midpoint_rho, checked}, limits, points [{at {axis: value}, \
 a_d, b_d, c_m, c_c, k_est, k_c, k_z, x0, u0, rho}] (matrices row-major)."
 )]
 pub struct InspectArgs {
     /// The controller artifact.
     pub artifact: PathBuf,
+    /// Also check it against this rig file, as `rtd` does at start.
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -23,13 +31,41 @@ pub struct InspectArgs {
 
 /// Run the command.
 pub fn run(args: InspectArgs) -> ExitCode {
-    match ctl::load(&args.artifact) {
-        Ok(a) => print(&if args.json {
-            to_json(&a).to_string()
+    let rig = match args.rig.as_deref().map(model::config::load_rig).transpose() {
+        Ok(r) => r,
+        Err(e) => return bad_input(e),
+    };
+    // ctl's errors already name the file; the verification's are given it here.
+    let checked = ctl::load(&args.artifact).and_then(|a| {
+        let v = ctl::verify::verify(&a, rig.as_ref(), ctl::verify::Override::default()).map_err(
+            |e| ctl::CtlError::InFile {
+                path: args.artifact.clone(),
+                source: Box::new(e),
+            },
+        )?;
+        Ok((a, v.certificate))
+    });
+    match checked {
+        Ok((a, cert)) => print(&if args.json {
+            let mut v = to_json(&a);
+            v["recomputed"] = json!({
+                "grid_rho": cert.grid_rho, "midpoint_rho": cert.midpoint_rho,
+                "checked": cert.checked,
+            });
+            v.to_string()
         } else {
-            to_text(&a)
+            let mut t = to_text(&a);
+            t += &format!(
+                "\nrecomputed from the artifact's matrices: grid points rho ≤ {:.6} (as declared), \
+midpoints rho ≤ {:.6}, {} points checked{}\n",
+                cert.grid_rho,
+                cert.midpoint_rho,
+                cert.checked,
+                rig.as_ref()
+                    .map_or(String::new(), |r| format!("; fits rig {}", r.name))
+            );
+            t
         }),
-        // ctl's errors already name the file.
         Err(e) => bad_input(e),
     }
 }
@@ -72,6 +108,7 @@ pub fn to_json(a: &Artifact) -> Value {
         "format_version": ctl::FORMAT_VERSION,
         "ts": a.ts,
         "rig": a.provenance.rig,
+        "rig_digest": a.provenance.rig_digest,
         "axes": axes,
         "worst_rho": a.worst_rho,
         "limits": {
@@ -101,8 +138,14 @@ pub fn to_text(a: &Artifact) -> String {
         a.provenance.rig
     );
     t += &format!(
-        "  config digest {}, tool {}\n",
-        a.provenance.config_digest, a.provenance.tool_version
+        "  config digest {}, rig physics digest {}, tool {}\n",
+        a.provenance.config_digest,
+        if a.provenance.rig_digest.is_empty() {
+            "(none: a user's model)"
+        } else {
+            &a.provenance.rig_digest
+        },
+        a.provenance.tool_version
     );
     t += &format!(
         "  ts = {} s, integral action {}\n",

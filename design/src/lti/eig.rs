@@ -1,7 +1,7 @@
 //! Eigenvalues of a general real matrix through nalgebra's real Schur form.
 
 use super::{LtiError, check};
-use nalgebra::{Complex, DMatrix, Schur};
+use nalgebra::{Complex, DMatrix};
 
 /// The eigenvalues (poles, for a discrete system matrix) of a square matrix.
 pub fn poles(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LtiError> {
@@ -10,9 +10,7 @@ pub fn poles(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LtiError> {
     if n == 0 {
         return Ok(Vec::new());
     }
-    let schur =
-        Schur::try_new(m.clone(), f64::EPSILON, 200 * n.max(10)).ok_or(LtiError::Eigen { n })?;
-    Ok(schur.complex_eigenvalues().iter().copied().collect())
+    ctl::verify::closed_loop::eigenvalues(m).ok_or(LtiError::Eigen { n })
 }
 
 /// ρ(M) = max |λᵢ(M)|.

@@ -207,6 +207,7 @@ pub fn synth_model(model_path: &std::path::Path, design: &Design) -> Result<Synt
     let meta = Meta {
         rig: model.name.clone(),
         digest: digest(&[&model.text, &design.text]),
+        rig_digest: String::new(),
         states: model.states.clone(),
         inputs: model.inputs.clone(),
         measurements: model.measurements.clone(),
@@ -221,6 +222,11 @@ pub fn synth_model(model_path: &std::path::Path, design: &Design) -> Result<Synt
         None,
         |_| Ok(plant.clone()),
     )?;
+    ctl::verify::recertify(&s.artifact).map_err(|e| {
+        SynthError::Ctl(format!(
+            "the synthesised artifact would be refused by rtd: {e}"
+        ))
+    })?;
     s.notes = notes;
     Ok(s)
 }

@@ -59,8 +59,10 @@ pub fn sensor_variances(rig: &Rig) -> Vec<f64> {
         .collect()
 }
 
-/// The limits: the design file's where given, else the rig's (DAC range, joint range, ADC
-/// range / sensor gain), else defaults.
+/// The limits: the design file's where given, else the rig's envelope (DAC range ∩ safety,
+/// joint range, `[safety]` rate, what each sensor measures), else defaults for a user's model.
+/// Refused up front, naming the design file's field: a range without 0 V (the safe output), and
+/// with a rig any limit outside the rig's envelope (a controller may only narrow it).
 pub fn limits(
     design: &Design,
     m: usize,
@@ -70,52 +72,43 @@ pub fn limits(
 ) -> Result<Limits, SynthError> {
     let path = design.path.as_str();
     let l = &design.limits;
-    let u_max = match (&l.u_max, rig) {
+    let env = rig.map(|r| r.envelope());
+    let u_max = match (&l.u_max, &env) {
         (Some(v), _) => v.resolve(m, path, "limits.u_max", "input")?,
-        (None, Some(r)) => r.joints.iter().map(|j| j.dac.range[1]).collect(),
+        (None, Some(e)) => e.u_max.clone(),
         (None, None) => vec![DEFAULT_U_MAX; m],
     };
-    let u_min = match (&l.u_min, &l.u_max, rig) {
+    let u_min = match (&l.u_min, &l.u_max, &env) {
         (Some(v), _, _) => v.resolve(m, path, "limits.u_min", "input")?,
-        (None, None, Some(r)) => r.joints.iter().map(|j| j.dac.range[0]).collect(),
+        (None, None, Some(e)) => e.u_min.clone(),
         _ => u_max.iter().map(|v| -v).collect(),
     };
-    let joint_min = match (&l.joint_min, rig) {
+    let joint_min = match (&l.joint_min, &env) {
         (Some(v), _) => v.resolve(c, path, "limits.joint_min", "joint")?,
-        (None, Some(r)) => r.joints.iter().map(|j| j.range[0]).collect(),
+        (None, Some(e)) => e.joint_min.clone(),
         (None, None) => vec![-std::f64::consts::PI; c],
     };
-    let joint_max = match (&l.joint_max, rig) {
+    let joint_max = match (&l.joint_max, &env) {
         (Some(v), _) => v.resolve(c, path, "limits.joint_max", "joint")?,
-        (None, Some(r)) => r.joints.iter().map(|j| j.range[1]).collect(),
+        (None, Some(e)) => e.joint_max.clone(),
         (None, None) => vec![std::f64::consts::PI; c],
     };
-    let rate_max = match &l.rate_max {
-        Some(v) => v.resolve(c, path, "limits.rate_max", "joint")?,
-        None => vec![DEFAULT_RATE_MAX; c],
-    };
-    let sensor_range = |hi: bool| -> Vec<f64> {
-        match rig {
-            Some(r) => model::sensors::measurement_sensors(r)
-                .iter()
-                .map(|s| {
-                    let (a, b) = (s.adc_range[0] / s.gain, s.adc_range[1] / s.gain);
-                    if hi { a.max(b) } else { a.min(b) }
-                })
-                .collect(),
-            None => vec![if hi { NO_Y_LIMIT } else { -NO_Y_LIMIT }; p],
-        }
+    let rate_max = match (&l.rate_max, &env) {
+        (Some(v), _) => v.resolve(c, path, "limits.rate_max", "joint")?,
+        (None, Some(e)) => e.rate_max.clone(),
+        (None, None) => vec![DEFAULT_RATE_MAX; c],
     };
     let y = |v: &Option<Vec<f64>>, field: &str, hi: bool| -> Result<Vec<f64>, SynthError> {
-        match v {
-            Some(v) if v.len() == p => Ok(v.clone()),
-            Some(v) => Err(SynthError::field(
+        match (v, &env) {
+            (Some(v), _) if v.len() == p => Ok(v.clone()),
+            (Some(v), _) => Err(SynthError::field(
                 path,
                 field,
                 format!("{v:?}"),
                 format!("{p} values (one per measurement)"),
             )),
-            None => Ok(sensor_range(hi)),
+            (None, Some(e)) => Ok(if hi { e.y_max.clone() } else { e.y_min.clone() }),
+            (None, None) => Ok(vec![if hi { NO_Y_LIMIT } else { -NO_Y_LIMIT }; p]),
         }
     };
     let limits = Limits {
@@ -128,12 +121,12 @@ pub fn limits(
         rate_max,
     };
     for (k, (lo, hi)) in limits.u_min.iter().zip(&limits.u_max).enumerate() {
-        if lo >= hi {
+        if !(*lo <= 0.0 && 0.0 <= *hi && lo < hi) {
             return Err(SynthError::field(
                 path,
-                format!("limits.u_min[{k}]"),
-                lo,
-                format!("below u_max[{k}] = {hi}"),
+                format!("limits.u_min[{k}] .. limits.u_max[{k}]"),
+                format!("[{lo}, {hi}]"),
+                "u_min < u_max with 0 V (the safe output) inside",
             ));
         }
     }
@@ -147,7 +140,32 @@ pub fn limits(
             ));
         }
     }
+    if let (Some(e), Some(r)) = (&env, rig) {
+        inside_envelope(path, &limits, e, &r.name)?;
+    }
     Ok(limits)
+}
+
+/// Every limit of the design inside the rig's envelope (the daemon's own check,
+/// `ctl::verify::limits_outside`), or the design file's field named.
+fn inside_envelope(
+    path: &str,
+    l: &Limits,
+    e: &model::config::Envelope,
+    rig: &str,
+) -> Result<(), SynthError> {
+    match ctl::verify::limits_outside(l, e) {
+        None => Ok(()),
+        Some(o) => Err(SynthError::field(
+            path,
+            format!("limits.{}", o.field),
+            format!("[{}, {}]", o.value[0], o.value[1]),
+            format!(
+                "within rig {rig}'s [{}, {}] ({}): a controller may only narrow the rig's envelope",
+                o.envelope[0], o.envelope[1], o.source
+            ),
+        )),
+    }
 }
 
 /// The sampled linearisation of `rig` at a point of `axes`; unscheduled joints sit at 0 rad and
@@ -242,6 +260,7 @@ pub fn synth_rig(rig_path: &Path, design: &Design) -> Result<Synthesis, SynthErr
     let meta = Meta {
         rig: rig.name.clone(),
         digest: digest(&[&rig.digest, &design.text]),
+        rig_digest: rig.physics_digest(),
         states: probe.states.clone(),
         inputs: probe
             .inputs
@@ -283,7 +302,13 @@ pub fn synth_rig(rig_path: &Path, design: &Design) -> Result<Synthesis, SynthErr
         rig_plant(&rig, &axes_for_plant, at, ts)
     })?;
     s.artifact.payload_estimator = estimator;
-    ctl::validate(&s.artifact)
-        .map_err(|e| SynthError::Ctl(format!("the payload estimator does not validate: {e}")))?;
+    // The daemon's own checks, so that design never writes what rtd would refuse.
+    ctl::verify::verify(&s.artifact, Some(&rig), ctl::verify::Override::default()).map_err(
+        |e| {
+            SynthError::Ctl(format!(
+                "the synthesised artifact would be refused by rtd: {e}"
+            ))
+        },
+    )?;
     Ok(s)
 }

@@ -9,6 +9,8 @@ use nalgebra::{DMatrix, DVector};
 pub struct Meta {
     pub rig: String,
     pub digest: String,
+    /// `model::Rig::physics_digest` of the rig; empty for a user's model.
+    pub rig_digest: String,
     pub states: Vec<String>,
     pub inputs: Vec<Signal>,
     pub measurements: Vec<Signal>,
@@ -96,6 +98,7 @@ pub fn to_artifact(meta: &Meta, design: &Design, s: &Schedule, limits: Limits) -
         provenance: Provenance {
             rig: meta.rig.clone(),
             config_digest: meta.digest.clone(),
+            rig_digest: meta.rig_digest.clone(),
             tool_version: env!("CARGO_PKG_VERSION").into(),
         },
         ts: design.ts,
@@ -104,6 +107,7 @@ pub fn to_artifact(meta: &Meta, design: &Design, s: &Schedule, limits: Limits) -
         measurements: meta.measurements.clone(),
         controlled: meta.controlled.clone(),
         joint_angle_measurement: meta.joint_angle_measurement.clone(),
+        disturbance_states: s.points.first().map_or(0, |p| p.n_d),
         integral: design.integral,
         axes: s.axes.clone(),
         points,

@@ -9,10 +9,12 @@
 mod components;
 mod db;
 mod raw;
+mod safety;
 mod validate;
 
 pub use components::{Beam, Dac, Hub, Motor, Payload, Sensor};
 pub use db::{Kind, ParamDb};
+pub use safety::{Envelope, Safety, measurable};
 
 use crate::ModelError;
 use std::path::{Path, PathBuf};
@@ -99,6 +101,8 @@ pub struct Rig {
     pub payload_max: f64,
     /// FNV-1a 64 of the rig text and the database text, hex.
     pub digest: String,
+    /// The lab-owned `[safety]` section (defaults where absent).
+    pub safety: Safety,
     pub joints: Vec<Joint>,
     pub links: Vec<Link>,
 }
@@ -173,4 +177,25 @@ pub fn fnv1a64(parts: &[&[u8]]) -> u64 {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
+}
+
+impl Rig {
+    /// The digest of a rig's physics: mounting, fidelity, nominal payload and every component of
+    /// joints and links, but not the envelope (joint ranges, `[safety]`, payload_max), the `[io]`
+    /// map, names or comments. A controller is designed for this; the lab may narrow the envelope
+    /// or re-wire the card without invalidating it. (Debug text of f64 is the shortest round-trip
+    /// form, so equal digests mean bit-equal numbers.)
+    pub fn physics_digest(&self) -> String {
+        let rig = self;
+        let joints: Vec<_> = rig
+            .joints
+            .iter()
+            .map(|j| (&j.hub, &j.motor, &j.pot, &j.tacho, &j.dac))
+            .collect();
+        let text = format!(
+            "{:?}|{:?}|{:?}|{:?}|{:?}",
+            rig.mounting, rig.fidelity, rig.payload, joints, rig.links
+        );
+        format!("{:016x}", fnv1a64(&[text.as_bytes()]))
+    }
 }

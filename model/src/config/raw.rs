@@ -13,6 +13,8 @@ pub struct RawRig {
     pub payload: RawPayload,
     pub joints: Vec<RawJoint>,
     pub links: Vec<RawLink>,
+    /// The lab-owned safety envelope (`super::safety`); defaults apply when absent.
+    pub safety: Option<RawSafety>,
     /// The Comedi channel map, read by `rtd`; ignored here.
     #[allow(dead_code)]
     pub io: Option<toml::Value>,
@@ -62,4 +64,24 @@ pub struct RawGauge {
     pub sensor: toml::Value,
     /// Distance from the clamp, m.
     pub position: f64,
+}
+
+/// One number for every joint, or one per joint.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PerJoint {
+    One(f64),
+    Each(Vec<f64>),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSafety {
+    pub u_max: Option<PerJoint>,
+    pub rate_max: Option<PerJoint>,
+    pub accel_max: Option<PerJoint>,
+    pub reference_margin: Option<f64>,
+    pub following_error: Option<PerJoint>,
+    pub following_time: Option<f64>,
+    pub divergence_time: Option<f64>,
 }

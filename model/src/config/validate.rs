@@ -251,6 +251,25 @@ pub(super) fn build(raw: RawRig, text: &str, file: &Path, db: &ParamDb) -> Resul
             format!("[{}, {}]", j.range[0], j.range[1]),
             "a range that contains 0 (the start position)",
         )?;
+        // Beyond its measurable range a pot saturates and reads a wrong angle inside the range:
+        // the fault limits must lie strictly inside what the pot can see.
+        let (seen_lo, seen_hi) = super::safety::measurable(pot.adc_range, pot.gain);
+        check(
+            seen_lo < j.range[0] && j.range[1] < seen_hi,
+            f,
+            &at("range"),
+            format!("[{}, {}]", j.range[0], j.range[1]),
+            &format!(
+                "a range strictly inside what the pot measures, [{seen_lo:.4}, {seen_hi:.4}] rad"
+            ),
+        )?;
+        check(
+            d.range[0] <= 0.0 && d.range[1] >= 0.0,
+            f,
+            &at("dac.range"),
+            format!("[{}, {}]", d.range[0], d.range[1]),
+            "a DAC range that contains 0 V (the safe output)",
+        )?;
         joints.push(Joint {
             hub,
             motor: m,
@@ -314,6 +333,7 @@ pub(super) fn build(raw: RawRig, text: &str, file: &Path, db: &ParamDb) -> Resul
         "a non-empty rig name",
     )?;
 
+    let safety = super::safety::build(raw.safety.as_ref(), &joints, f)?;
     let digest = format!("{:016x}", fnv1a64(&[text.as_bytes(), db.text.as_bytes()]));
     Ok(Rig {
         name: raw.name,
@@ -323,6 +343,7 @@ pub(super) fn build(raw: RawRig, text: &str, file: &Path, db: &ParamDb) -> Resul
         payload: p.mass,
         payload_max: raw.payload.max,
         digest,
+        safety,
         joints,
         links,
     })

@@ -20,6 +20,7 @@ mod loop_thread;
 pub mod port;
 mod runner;
 pub mod steps;
+mod trust;
 
 pub use port::Port;
 pub use runner::{run_with, run_with_port, write_stats};
@@ -51,6 +52,8 @@ pub struct DaemonOptions {
     /// The true payload on the simulated rig, kg, unknown to the controller (`--plant-payload`;
     /// None: the rig's nominal). Ignored for a real rig.
     pub plant_payload: Option<f64>,
+    /// The operator's `--foreign-controller` override ([`ctl::verify::Override`]).
+    pub foreign_controller: bool,
     pub rt: RtOptions,
 }
 
@@ -157,10 +160,7 @@ pub struct RunSummary {
 pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let mut steps = Vec::new();
     // 1. The controller, before anything touches an actuator.
-    let art = ctl::load(&opts.controller).map_err(|source| DaemonError::Controller {
-        path: opts.controller.clone(),
-        source: Box::new(source),
-    })?;
+    let (art, verified) = trust::load_verified(opts)?;
     let ctx = ctl::ReferenceContext::from_artifact(&art);
     let reference =
         ctl::Reference::parse(&opts.reference, &ctx).map_err(|source| DaemonError::Reference {
@@ -175,14 +175,18 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     steps.push(StepReport::ok(
         Step::LoadController,
         format!(
-            "{} (rig {}, ts {} s, {} states, {} inputs, {} measurements, worst ρ {:.4})",
+            "{} (rig {}, ts {} s, {} states, {} inputs, {} measurements, worst ρ {:.4}; \
+             recomputed: grid ρ {:.4}, midpoints ρ {:.4}, {} points; within the rig's envelope)",
             opts.controller.display(),
             art.provenance.rig,
             art.ts,
             art.states.len(),
             art.inputs.len(),
             art.measurements.len(),
-            art.worst_rho
+            art.worst_rho,
+            verified.certificate.grid_rho,
+            verified.certificate.midpoint_rho,
+            verified.certificate.checked,
         ),
     ));
     log_step(steps.last().unwrap());

@@ -103,10 +103,12 @@ fn scratch(tag: &str) -> PathBuf {
     d
 }
 
-/// `ctl.bin` for `rig`'s services: the constant-drive controller of `u0` volts.
-fn write_ctl(path: &Path, rig: &str, u0: f64) {
+/// `ctl.bin` for the rig file: the constant-drive controller of `u0` volts (its services are
+/// named by `--telemetry-name`, see [`rtd`]).
+fn write_ctl(path: &Path, u0: f64) {
     let mut a = artifact(u0, 0.0);
-    a.provenance.rig = rig.to_string();
+    let rig = model::load_rig(&rig_file()).unwrap();
+    ctl::testing::fit_to_rig(&mut a, &rig);
     ctl::save(path, &a).unwrap();
 }
 
@@ -200,10 +202,10 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     let rig = RigGuard::new("sigkill");
     let dir = scratch("sigkill");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, 1.0);
     let node = node();
     let first = Kill(
-        rtd(&ctl, &[])
+        rtd(&ctl, &["--telemetry-name", &rig.0])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -225,7 +227,7 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     let name = services::daemon_node_name(&rig.0);
 
     // The restart cleans up by itself and serves the telemetry of a new run.
-    let second = rtd(&ctl, &["--duration", "1.0"])
+    let second = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "1.0"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -258,9 +260,9 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let rig = RigGuard::new("replace");
     let dir = scratch("replace");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, 1.0);
     let node = node();
-    let run = rtd(&ctl, &["--duration", "1.5"])
+    let run = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "1.5"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -271,7 +273,7 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     receive_all(&sub, &mut got);
     // Replaced by another valid controller (−2 V), the way an install would (rename) …
     let other = dir.join("other.bin");
-    write_ctl(&other, &rig.0, -2.0);
+    write_ctl(&other, -2.0);
     std::fs::rename(&other, &ctl).unwrap();
     std::thread::sleep(Duration::from_millis(300));
     receive_all(&sub, &mut got);
@@ -295,7 +297,9 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let last = got.last().unwrap();
     assert_eq!((last.state, last.u[0]), (State::Safe as u8, 0.0));
     // A restart loads the file as it is now, and refuses it before touching an actuator.
-    let again = rtd(&ctl, &["--duration", "0.2"]).output().unwrap();
+    let again = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "0.2"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&again.stderr);
     assert_eq!(again.status.code(), Some(1), "{err}");
     assert!(
@@ -318,9 +322,9 @@ fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
         rig = rig_file().display()
     );
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 2.0);
+    write_ctl(&ctl, 2.0);
     let mut child = Kill(
-        rtd_on(&ctl, true, &[])
+        rtd_on(&ctl, true, &["--telemetry-name", &rig.0])
             .envs(double_env(&dir, &board))
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
