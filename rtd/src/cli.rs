@@ -17,6 +17,8 @@ Examples:
   rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --cpu 3 --priority 85
   # Started by root: become the daemon's user, keeping only CAP_SYS_NICE and CAP_IPC_LOCK:
   rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --user flexarm
+  # After a fault (exit 3) or a crash the rig is held (exit 4) until the latch is cleared:
+  rtd reset --rig rig1dof-horizontal --state-dir /var/lib/flexarm
   # How ready is this machine?
   rtd check
   # What does this Comedi card offer? (prints a starting [io] section for the rig file)
@@ -122,6 +124,46 @@ pub struct Cli {
     /// Fault after this many overruns within one second (0: never).
     #[arg(long, value_name = "M", default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=100_000))]
     pub overrun_per_second: u32,
+
+    #[command(flatten)]
+    pub dirs: Dirs,
+}
+
+/// Where the latch and the owner locks live (the daemon and `rtd reset` must agree).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Dirs {
+    /// Where a fault's latch is kept (default: /var/lib/flexarm if it exists, else
+    /// $XDG_STATE_HOME/flexarm or ~/.local/state/flexarm).
+    #[arg(long, value_name = "DIR")]
+    pub state_dir: Option<PathBuf>,
+
+    /// Where the one-owner-per-rig-and-device locks are; every rtd on a machine must share it.
+    #[arg(long, value_name = "DIR", default_value = crate::daemon::owner::DEFAULT_LOCK_DIR)]
+    pub lock_dir: PathBuf,
+}
+
+impl Dirs {
+    pub fn state_dir(&self) -> PathBuf {
+        self.state_dir
+            .clone()
+            .unwrap_or_else(daemon::latch::default_state_dir)
+    }
+}
+
+/// `rtd`'s exit statuses (docs/faults.md; rtd.service restarts on none of 3, 4 and 5).
+pub mod status {
+    /// The run ended safe (a stop, the end of --duration, a signal).
+    pub const SAFE: i32 = 0;
+    /// Refused at start-up (a bad controller, rig, privilege, …) or an error.
+    pub const ERROR: i32 = 1;
+    /// A usage error (clap).
+    pub const USAGE: i32 = 2;
+    /// The run ended in a fault, a stall or a dead loop thread: latched.
+    pub const FAULT: i32 = 3;
+    /// Held: a latched fault or an unclean end of the previous run; cleared by `rtd reset`.
+    pub const HELD: i32 = 4;
+    /// Another daemon owns the rig or the device.
+    pub const BUSY: i32 = 5;
 }
 
 #[derive(Debug, Subcommand)]
@@ -142,6 +184,15 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Clear a rig's latch after a fault or a crash (refused while a daemon owns the rig), so
+    /// that the next start runs; prints the reason it cleared.
+    Reset {
+        /// The rig name (the controller's, as in the held message).
+        #[arg(long, value_name = "NAME")]
+        rig: String,
+        #[command(flatten)]
+        dirs: Dirs,
+    },
 }
 
 /// Errors of the command line as a whole.
@@ -157,6 +208,25 @@ pub enum CliError {
     Usage(String),
     #[error(transparent)]
     Privilege(#[from] crate::rt::privilege::PrivilegeError),
+    #[error(transparent)]
+    Reset(#[from] daemon::latch::ResetError),
+}
+
+impl CliError {
+    /// The exit status of this error ([`status`]).
+    pub fn exit_code(&self) -> i32 {
+        use daemon::DaemonError as D;
+        use daemon::owner::OwnerError;
+        match self {
+            CliError::Daemon(D::Held { .. }) => status::HELD,
+            CliError::Daemon(D::Owner(OwnerError::Busy { .. }))
+            | CliError::Reset(daemon::latch::ResetError::Owner(OwnerError::Busy { .. })) => {
+                status::BUSY
+            }
+            CliError::Daemon(D::Stalled(_) | D::LoopDied(_)) => status::FAULT,
+            _ => status::ERROR,
+        }
+    }
 }
 
 impl Cli {
@@ -202,6 +272,8 @@ impl Cli {
             reference: self.reference.clone(),
             seed: self.seed,
             plant_payload: self.plant_payload,
+            state_dir: self.dirs.state_dir(),
+            lock_dir: self.dirs.lock_dir.clone(),
             rt: RtOptions {
                 duration: self.duration,
                 fast: self.fast,
@@ -223,8 +295,8 @@ impl Cli {
     }
 }
 
-/// Runs the parsed command line; returns the process exit code (0: ended safe; 2: ended in
-/// fault; 3: `rtd check` found something to change).
+/// Runs the parsed command line; returns the process exit code ([`status`]: 0 ended safe, 3
+/// ended in a latched fault; `rtd check`: 3 when it found something to change).
 pub fn run(cli: &Cli) -> Result<i32, CliError> {
     if let Some(Command::Check { json }) = &cli.command {
         let r = crate::rt::check::check();
@@ -240,6 +312,9 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
     }
     if let Some(Command::Probe { device, json }) = &cli.command {
         return probe(device, *json);
+    }
+    if let Some(Command::Reset { rig, dirs }) = &cli.command {
+        return reset(rig, dirs);
     }
     let mut opts = cli.options()?;
     // Before anything else: never root, only CAP_SYS_NICE and CAP_IPC_LOCK, no_new_privs.
@@ -268,7 +343,27 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
             String::new()
         }
     );
-    Ok(if o.final_state == State::Safe { 0 } else { 2 })
+    Ok(if o.final_state == State::Safe {
+        status::SAFE
+    } else {
+        status::FAULT
+    })
+}
+
+/// `rtd reset --rig NAME`: clears the latch, saying what it was.
+fn reset(rig: &str, dirs: &Dirs) -> Result<i32, CliError> {
+    let state_dir = dirs.state_dir();
+    match daemon::latch::reset(&state_dir, &dirs.lock_dir, rig)? {
+        Some(r) => println!(
+            "rtd: rig {rig:?} reset; cleared the latch of {r} (kept in {} as {rig}.cleared)",
+            state_dir.display()
+        ),
+        None => println!(
+            "rtd: rig {rig:?} is not latched in {}: nothing to reset",
+            state_dir.display()
+        ),
+    }
+    Ok(status::SAFE)
 }
 
 /// `rtd probe DEV`: the board listing and a starting `[io]` section (or the board as JSON).

@@ -41,6 +41,11 @@ fn rtd(controller: &Path, sim: &Path) -> (i32, String) {
             "--allow-non-rt",
             "--allow-root",
         ])
+        // This test's own latch and locks: other tests' runs use the same rig name.
+        .arg("--state-dir")
+        .arg(tmp("state"))
+        .arg("--lock-dir")
+        .arg(tmp("lock"))
         .env("RUST_LOG", "warn")
         .output()
         .unwrap();

@@ -15,7 +15,7 @@ fn main() {
         Ok(code) => std::process::exit(code),
         Err(e) => {
             eprintln!("rtd: {e}");
-            std::process::exit(1);
+            std::process::exit(e.exit_code());
         }
     }
 }

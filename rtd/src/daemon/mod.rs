@@ -1,7 +1,9 @@
 //! The daemon: start-up in the order of issue 5 part 1, each step checked and reported, then
 //! the loop, the supervisor and telemetry, and the exit report.
 //!
-//! 1. load and validate `ctl.bin` (refused before any backend is opened),
+//! 1. load and validate `ctl.bin` (refused before any backend is opened); then take the rig's
+//!    and the device's locks (a second daemon is refused here) and refuse a latched rig
+//!    ([`guard`]: [`owner`], [`latch`]),
 //! 2. open the I/O backend and check it matches the controller,
 //! 3. preallocate (loop buffers, controller, statistics),
 //! 4. `mlockall(MCL_CURRENT | MCL_FUTURE)`,
@@ -16,7 +18,10 @@
 //! Steps 4 and 6–8 need privileges; without them the daemon stops with what to grant, or with
 //! `--allow-non-rt` warns and continues. `--fast` skips them (normal priority, no waiting).
 
+mod guard;
+pub mod latch;
 mod loop_thread;
+pub mod owner;
 pub mod port;
 mod runner;
 pub mod steps;
@@ -41,6 +46,16 @@ pub enum Plant {
     Comedi { dev: PathBuf, rig: PathBuf },
 }
 
+impl Plant {
+    /// The device this plant drives (None: simulated).
+    pub fn device(&self) -> Option<&Path> {
+        match self {
+            Plant::Sim(_) => None,
+            Plant::Comedi { dev, .. } => Some(dev),
+        }
+    }
+}
+
 /// Everything `rtd` is told on its command line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaemonOptions {
@@ -52,6 +67,10 @@ pub struct DaemonOptions {
     /// None: the rig's nominal). Ignored for a real rig.
     pub plant_payload: Option<f64>,
     pub rt: RtOptions,
+    /// Where the latch is kept (`--state-dir`; [`latch::default_state_dir`]).
+    pub state_dir: PathBuf,
+    /// Where the owner locks are (`--lock-dir`; [`owner::DEFAULT_LOCK_DIR`]).
+    pub lock_dir: PathBuf,
 }
 
 /// The options that apply whatever the plant.
@@ -142,6 +161,25 @@ pub enum DaemonError {
     StatsJson { path: PathBuf, what: String },
     #[error("the loop stalled and did not come back; the safe output was forced ({0})")]
     Stalled(String),
+    #[error("the loop thread died (supervisor: {0})")]
+    LoopDied(String),
+    /// Another daemon owns the rig or the device (or the lock cannot be taken).
+    #[error(transparent)]
+    Owner(#[from] owner::OwnerError),
+    #[error(transparent)]
+    State(#[from] latch::LatchError),
+    /// The rig is latched: nothing was run.
+    #[error(
+        "rig {rig:?} is held: {record} (kept in {}). The loop was not started ({safe}). Find and fix the cause, then clear the latch: {reset}",
+        kept.display()
+    )]
+    Held {
+        rig: String,
+        record: Box<latch::Record>,
+        kept: PathBuf,
+        safe: String,
+        reset: String,
+    },
 }
 
 /// What a run produced.
@@ -190,6 +228,21 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     if rt_opts.telemetry_rig.as_deref() == Some("") {
         rt_opts.telemetry_rig = Some(art.provenance.rig.clone());
     }
+    // Between 1 and 2: one owner per rig and device; a latched rig stays held.
+    let guard = guard::begin(opts, &art.provenance.rig)?;
+    let result = open_and_run(opts, &art, law, steps, &rt_opts);
+    guard.end(&result);
+    result
+}
+
+/// Steps 2 to 10 and the run, on the plant of `opts`.
+fn open_and_run(
+    opts: &DaemonOptions,
+    art: &ctl::Artifact,
+    law: CtlLaw,
+    steps: Vec<StepReport>,
+    rt_opts: &RtOptions,
+) -> Result<RunSummary, DaemonError> {
     // 2. The backend.
     match &opts.plant {
         Plant::Sim(path) => {
@@ -206,9 +259,9 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
                 detail.push_str(&format!(", true payload {kg} kg"));
             }
             let safe: Arc<dyn SafeOutput> = b.safe_handle();
-            run_with(&art, law, b, Some(safe), detail, steps, &rt_opts, ())
+            run_with(art, law, b, Some(safe), detail, steps, rt_opts, ())
         }
-        Plant::Comedi { dev, rig } => open_comedi(&art, law, dev, rig, steps, &rt_opts),
+        Plant::Comedi { dev, rig } => open_comedi(art, law, dev, rig, steps, rt_opts),
     }
 }
 

@@ -372,9 +372,7 @@ where
             Ok(_) => {}
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
                 let rep = sup.stop();
-                return Err(DaemonError::Thread(format!(
-                    "the loop thread died (supervisor: {rep:?})"
-                )));
+                return Err(DaemonError::LoopDied(format!("{rep:?}")));
             }
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
                 if sup.stalled() {

@@ -15,6 +15,8 @@ mod telemetry_common;
 
 mod common;
 mod io;
+mod latch;
+mod owner;
 mod privilege;
 mod process;
 mod sensors;

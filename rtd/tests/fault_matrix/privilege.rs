@@ -39,9 +39,17 @@ fn as_root_rtd_refuses_or_becomes_the_user_with_only_two_capabilities() {
     std::fs::create_dir_all(&dir).unwrap();
     let ctl = dir.join("ctl.bin");
     ctl::save(&ctl, &artifact(1.0, 0.0)).unwrap();
+    // The latch and the locks where nobody may write them.
+    let shared = dir.join("shared");
+    std::fs::create_dir_all(&shared).unwrap();
+    std::os::unix::fs::chown(&shared, Some(NOBODY), Some(NOBODY)).unwrap();
     let base = |c: &mut Proc| {
         c.arg("--controller")
             .arg(&ctl)
+            .arg("--state-dir")
+            .arg(shared.join("state"))
+            .arg("--lock-dir")
+            .arg(shared.join("lock"))
             .arg("--sim")
             .arg(rig_file())
             .args(["--no-telemetry", "--allow-non-rt", "--priority", "10"])

@@ -96,7 +96,7 @@ fn sigint_mid_motion_stops_safe() {
 }
 
 /// A scratch directory for the files of an `rtd` run.
-fn scratch(tag: &str) -> PathBuf {
+pub(crate) fn scratch(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fault-matrix-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -104,19 +104,21 @@ fn scratch(tag: &str) -> PathBuf {
 }
 
 /// `ctl.bin` for `rig`'s services: the constant-drive controller of `u0` volts.
-fn write_ctl(path: &Path, rig: &str, u0: f64) {
+pub(crate) fn write_ctl(path: &Path, rig: &str, u0: f64) {
     let mut a = artifact(u0, 0.0);
     a.provenance.rig = rig.to_string();
     ctl::save(path, &a).unwrap();
 }
 
 /// `rtd --sim` in real time at normal priority (as a dry run from whatever user runs the test).
-fn rtd(ctl: &Path, extra: &[&str]) -> Command {
+pub(crate) fn rtd(ctl: &Path, extra: &[&str]) -> Command {
     rtd_on(ctl, false, extra)
 }
 
 /// The same against the rig file's `[io]` map on `/dev/comedi0` if `comedi`, else `--sim`.
-fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
+/// The latch and the owner locks live in `state/` and `lock/` beside `ctl`, so that runs from
+/// one scratch directory share them and other tests' runs do not.
+pub(crate) fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_rtd"));
     c.arg("--controller").arg(ctl);
     if comedi {
@@ -132,6 +134,10 @@ fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
             "--overrun-per-second",
             "0",
         ])
+        .arg("--state-dir")
+        .arg(state_dir(ctl))
+        .arg("--lock-dir")
+        .arg(lock_dir(ctl))
         .args(extra)
         .env("RUST_LOG", "info");
     // SAFETY: geteuid has no preconditions.
@@ -141,7 +147,28 @@ fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
     c
 }
 
-struct Kill(Child);
+/// The state directory of the runs of `ctl` (see [`rtd_on`]).
+pub(crate) fn state_dir(ctl: &Path) -> PathBuf {
+    ctl.parent().unwrap().join("state")
+}
+
+/// The lock directory of the runs of `ctl`.
+pub(crate) fn lock_dir(ctl: &Path) -> PathBuf {
+    ctl.parent().unwrap().join("lock")
+}
+
+/// `rtd reset` of `rig`'s latch in the state directory of `ctl`'s runs.
+pub(crate) fn reset(ctl: &Path, rig: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args(["reset", "--rig", rig, "--state-dir"])
+        .arg(state_dir(ctl))
+        .arg("--lock-dir")
+        .arg(lock_dir(ctl))
+        .output()
+        .unwrap()
+}
+
+pub(crate) struct Kill(pub(crate) Child);
 impl Drop for Kill {
     fn drop(&mut self) {
         let _ = self.0.kill();
@@ -223,6 +250,16 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     // SIGKILL leaves the node behind; any process that creates an iceoryx2 node meanwhile (a
     // concurrent test) may already remove it, so only the end state is asserted.
     let name = services::daemon_node_name(&rig.0);
+
+    // The next start is held (the run did not end cleanly: fault_matrix::latch) until reset.
+    let held = rtd(&ctl, &["--duration", "1.0"]).output().unwrap();
+    assert_eq!(
+        held.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&held.stderr)
+    );
+    assert!(reset(&ctl, &rig.0).status.success());
 
     // The restart cleans up by itself and serves the telemetry of a new run.
     let second = rtd(&ctl, &["--duration", "1.0"])
