@@ -1,6 +1,8 @@
 //! `rtd` end to end against the C-ABI test double, loaded in place of libcomedi.so.0 through
 //! LD_LIBRARY_PATH: `rtd probe`, a run with `--comedi` (one input list per cycle, heartbeat,
-//! safe output at the end), and an injected fault that ends the run safe with the cause named.
+//! safe output at the end), and an injected fault that ends the run safe with the cause named
+//! and latches: the next start writes only the safe output. A second `rtd` on the same card
+//! is refused before it opens it.
 #![cfg(feature = "comedi")]
 
 mod comedi_common;
@@ -37,7 +39,8 @@ fn write_controller(dir: &Path) {
     std::fs::write(dir.join("rig.toml"), RIG_IO).expect("write rig");
 }
 
-const RUN: [&str; 14] = [
+/// Each test's latch and locks live in its own scratch directory (`state/`, `lock/`).
+const RUN: [&str; 18] = [
     "--controller",
     "ctl.bin",
     "--comedi",
@@ -52,6 +55,10 @@ const RUN: [&str; 14] = [
     "--allow-root",
     "--stats-json",
     "stats.json",
+    "--state-dir",
+    "state",
+    "--lock-dir",
+    "lock",
 ];
 
 fn text(out: &Output) -> String {
@@ -134,7 +141,7 @@ fn rtd_faults_on_an_injected_read_error_and_ends_safe_naming_it() {
         &RUN,
     );
     let s = text(&out);
-    assert_eq!(out.status.code(), Some(2), "ends in fault: {s}");
+    assert_eq!(out.status.code(), Some(3), "ends in a latched fault: {s}");
     assert!(s.contains("fault: I/O read"), "the cause is named: {s}");
     let r = record(&dir.join("record.json"));
     let all = lists(&r);
@@ -164,4 +171,139 @@ fn rtd_faults_on_an_injected_read_error_and_ends_safe_naming_it() {
         .count();
     assert_eq!(beats, 49, "49 good cycles, then the heartbeat stops");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The rig name of the controller in `dir`.
+fn rig_of(dir: &Path) -> String {
+    ctl::load(&dir.join("ctl.bin"))
+        .expect("ctl.bin")
+        .provenance
+        .rig
+}
+
+fn reset(dir: &Path, rig: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args([
+            "reset",
+            "--rig",
+            rig,
+            "--state-dir",
+            "state",
+            "--lock-dir",
+            "lock",
+        ])
+        .current_dir(dir)
+        .output()
+        .expect("run rtd reset")
+}
+
+#[test]
+fn after_a_fault_the_next_start_writes_only_the_safe_output_until_reset() {
+    let dir = scratch("rtd-held");
+    write_controller(&dir);
+    let faulty = board(&format!("{STRAIN_1}[faults]\nread_error_at = 50\n"));
+    let out = rtd(&dir, &faulty, &RUN);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    // A healthy card now, and a fresh record: the rig is held all the same.
+    std::fs::remove_file(dir.join("record.json")).expect("the fault run's record");
+    let out = rtd(&dir, &board(STRAIN_1), &RUN);
+    let s = text(&out);
+    assert_eq!(out.status.code(), Some(4), "held: {s}");
+    assert!(
+        s.contains("is held: fault at") && s.contains("I/O read"),
+        "the kept reason: {s}"
+    );
+    assert!(
+        s.contains("the safe output was written to /dev/comedi0"),
+        "{s}"
+    );
+    let r = record(&dir.join("record.json"));
+    let all = lists(&r);
+    assert!(
+        all.iter().flat_map(insns).all(|i| kind(&i) == "write"),
+        "no read, no heartbeat while held: {all:?}"
+    );
+    let writes: Vec<_> = dac_writes(&r).iter().map(|w| (w.0, w.1, w.2)).collect();
+    assert!(!writes.is_empty(), "the safe output was written");
+    assert!(
+        writes
+            .iter()
+            .all(|w| matches!(w, (1, 1, 32768) | (1, 0, 0))),
+        "only the safe codes: {writes:?}"
+    );
+    // The operator's reset; then the loop runs (200 cycles of reads) again.
+    let rig = rig_of(&dir);
+    let rs = reset(&dir, &rig);
+    assert!(rs.status.success(), "{}", text(&rs));
+    let out = rtd(&dir, &board(STRAIN_1), &RUN);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let reads = lists(&record(&dir.join("record.json")))
+        .iter()
+        .filter(|l| insns(l).iter().any(|i| kind(i) == "read"))
+        .count();
+    assert_eq!(reads, 200);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_second_rtd_on_the_same_card_is_refused_before_it_opens_it() {
+    use std::io::{BufRead, BufReader};
+    let dir = scratch("rtd-owner-1");
+    write_controller(&dir);
+    let mut first = Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args(&RUN[..6])
+        .args(["--duration", "20", "--no-telemetry", "--allow-non-rt"])
+        .args(["--allow-root", "--state-dir", "state", "--lock-dir", "lock"])
+        .envs(double_env(&dir, &board(STRAIN_1)))
+        .env("RUST_LOG", "info")
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("first rtd");
+    let mut lines = BufReader::new(first.stderr.take().expect("stderr")).lines();
+    let armed = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .any(|l| l.contains("[10/10] arm"));
+    assert!(armed, "the first rtd never armed");
+    std::thread::spawn(move || lines.for_each(drop));
+
+    // Another rig name, its own double record, the same card and lock directory.
+    let second = scratch("rtd-owner-2");
+    let b = ctl::testing::ArtifactBuilder::new(4, 2, 4, 1).ts(1e-3);
+    let mut l = b.default_limits();
+    l.y_min = vec![-1e6; 4];
+    l.y_max = vec![1e6; 4];
+    let mut a = b.limits(l).build();
+    a.provenance.rig = "another-rig".into();
+    ctl::save(&second.join("ctl.bin"), &a).expect("ctl.bin");
+    std::fs::write(second.join("rig.toml"), RIG_IO).expect("rig");
+    let lock = dir.join("lock");
+    let mut args: Vec<&str> = RUN.to_vec();
+    let n = args.len();
+    let lock_arg = lock.to_str().expect("utf-8 path");
+    args[n - 1] = lock_arg;
+    let out = rtd(&second, &board(STRAIN_1), &args);
+    let s = text(&out);
+    let _ = nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(first.id() as i32),
+        nix::sys::signal::Signal::SIGTERM,
+    );
+    let ended = first.wait().expect("first rtd");
+    assert_eq!(out.status.code(), Some(5), "busy: {s}");
+    assert!(
+        s.contains(&format!(
+            "device /dev/comedi0 is owned by another rtd (pid {}",
+            first.id()
+        )),
+        "the holder is named: {s}"
+    );
+    assert!(
+        !second.join("record.json").exists(),
+        "the second rtd never called comedi_open (the double records from the first open)"
+    );
+    assert!(ended.success(), "the owner ran on undisturbed");
+    assert!(dir.join("record.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&second);
 }
