@@ -95,3 +95,59 @@ fn comedi_safe(dev: &std::path::Path, rig: &std::path::Path) -> Result<(), Strin
 fn comedi_safe(_: &std::path::Path, _: &std::path::Path) -> Result<(), String> {
     Err("rtd was built without the `comedi` feature".into())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::RtOptions;
+    use std::path::PathBuf;
+
+    fn opts(tag: &str) -> DaemonOptions {
+        let d = std::env::temp_dir().join(format!("rtd-guard-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        DaemonOptions {
+            controller: PathBuf::from("ctl.bin"),
+            plant: Plant::Sim(PathBuf::from("rig.toml")),
+            reference: "hold".into(),
+            seed: 1,
+            plant_payload: None,
+            rt: RtOptions::default(),
+            state_dir: d.join("state"),
+            lock_dir: d.join("lock"),
+        }
+    }
+
+    #[test]
+    fn a_stall_or_a_dead_loop_latches_a_start_up_refusal_does_not() {
+        let o = opts("ends");
+        let held = |o: &DaemonOptions| Latch::new(&o.state_dir, "r").held().unwrap();
+        begin(&o, "r")
+            .unwrap()
+            .end(&Err(DaemonError::Period { ts: 0.0 }));
+        assert_eq!(held(&o), None, "refused before the loop: nothing latched");
+        begin(&o, "r")
+            .unwrap()
+            .end(&Err(DaemonError::Stalled("forced".into())));
+        let rec = held(&o).expect("a stall latches");
+        assert_eq!(rec.kind, Kind::Stall);
+        assert!(rec.reason.contains("the loop stalled"), "{}", rec.reason);
+        // Held now: the next begin refuses, naming the reason and the reset.
+        match begin(&o, "r") {
+            Err(e @ DaemonError::Held { .. }) => {
+                let m = e.to_string();
+                assert!(
+                    m.contains("is held: stall at") && m.contains("rtd reset --rig r"),
+                    "{m}"
+                );
+            }
+            Err(e) => panic!("{e}"),
+            Ok(_) => panic!("not held"),
+        }
+        Latch::new(&o.state_dir, "r").clear().unwrap();
+        begin(&o, "r")
+            .unwrap()
+            .end(&Err(DaemonError::LoopDied("panicked".into())));
+        assert_eq!(held(&o).map(|r| r.kind), Some(Kind::Stall));
+        let _ = std::fs::remove_dir_all(o.state_dir.parent().unwrap());
+    }
+}
