@@ -9,6 +9,10 @@ use rtd::telemetry::{Event, EventKind};
 use std::path::{Path, PathBuf};
 
 /// The 1DOF rig's file: 4 measurements (pot, tacho, two strain gauges), 1 output.
+/// The `name` of [`rig_file`]: what its latch and lock are keyed by (tests keep them apart
+/// with state and lock directories of their own).
+pub const RIG_NAME: &str = "rig1dof-horizontal";
+
 pub fn rig_file() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/rig1dof-horizontal.toml")
 }
