@@ -25,21 +25,15 @@ fn rtd(dir: &Path, board: &str, args: &[&str]) -> Output {
         .expect("run rtd")
 }
 
-/// A constant-output controller for RIG_IO's 4 measurements and 2 outputs: u = u0 = (2, 3).
+/// A constant-output controller for RIG_IO's 4 measurements and 2 outputs: u = u0 = (2, 3), on
+/// the whole rig `rtd` verifies it against.
 fn write_controller(dir: &Path) {
-    let b = ctl::testing::ArtifactBuilder::new(4, 2, 4, 1)
-        .ts(1e-3)
-        .point(|_, p| p.u0 = vec![2.0, 3.0]);
-    let mut l = b.default_limits();
-    l.y_min = vec![-1e6; 4];
-    l.y_max = vec![1e6; 4];
-    let a = b.limits(l).build();
+    std::fs::write(dir.join("rig.toml"), rig_io_full()).expect("write rig");
+    let a = rig_io_controller(&dir.join("rig.toml"), [2.0, 3.0]);
     std::fs::write(dir.join("ctl.bin"), ctl::to_bytes(&a).expect("serialise"))
         .expect("write ctl.bin");
-    std::fs::write(dir.join("rig.toml"), RIG_IO).expect("write rig");
 }
 
-/// Each test's latch and locks live in its own scratch directory (`state/`, `lock/`).
 const RUN: [&str; 18] = [
     "--controller",
     "ctl.bin",
@@ -270,14 +264,10 @@ fn a_second_rtd_on_the_same_card_is_refused_before_it_opens_it() {
 
     // Another rig name, its own double record, the same card and lock directory.
     let second = scratch("rtd-owner-2");
-    let b = ctl::testing::ArtifactBuilder::new(4, 2, 4, 1).ts(1e-3);
-    let mut l = b.default_limits();
-    l.y_min = vec![-1e6; 4];
-    l.y_max = vec![1e6; 4];
-    let mut a = b.limits(l).build();
-    a.provenance.rig = "another-rig".into();
+    let other_rig = rig_io_full().replace("rig-under-test", "another-rig");
+    std::fs::write(second.join("rig.toml"), other_rig).expect("rig");
+    let a = rig_io_controller(&second.join("rig.toml"), [0.0, 0.0]);
     ctl::save(&second.join("ctl.bin"), &a).expect("ctl.bin");
-    std::fs::write(second.join("rig.toml"), RIG_IO).expect("rig");
     let lock = dir.join("lock");
     let mut args: Vec<&str> = RUN.to_vec();
     let n = args.len();

@@ -15,20 +15,27 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-/// A valid controller with the 1DOF rig's dimensions.
+/// A valid controller with the 1DOF rig's dimensions, bound to it (stable: no integral action
+/// without an integral gain).
 fn good_artifact() -> ctl::Artifact {
     let rig = model::config::load_rig(&rig()).unwrap();
     let sim = model::sim::SimRig::new(&rig, 1).unwrap();
     let (p, m) = (sim.measurements().len(), sim.n_inputs());
-    let b = ctl::testing::ArtifactBuilder::new(4, m, p, 1);
-    let mut l = b.default_limits();
-    l.y_min = vec![-1e6; p];
-    l.y_max = vec![1e6; p];
-    b.limits(l).ts(1e-3).build()
+    let mut a = ctl::testing::ArtifactBuilder::new(4, m, p, 1)
+        .integral(false)
+        .ts(1e-3)
+        .build();
+    ctl::testing::fit_to_rig(&mut a, &rig);
+    a
 }
 
 fn rtd(controller: &Path, sim: &Path) -> (i32, String) {
+    rtd_with(controller, sim, &[])
+}
+
+fn rtd_with(controller: &Path, sim: &Path, extra: &[&str]) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args(extra)
         .args(["--controller"])
         .arg(controller)
         .arg("--sim")
@@ -106,11 +113,22 @@ fn a_good_controller_gets_as_far_as_the_backend_and_runs_on_the_simulated_rig() 
 }
 
 #[test]
-fn a_controller_for_another_rig_is_refused_by_dimension() {
-    let b = ctl::testing::ArtifactBuilder::new(4, 1, 17, 1).ts(1e-3);
+fn a_controller_for_another_rig_is_refused_by_identity_and_under_the_override_by_dimension() {
+    let b = ctl::testing::ArtifactBuilder::new(4, 1, 17, 1)
+        .integral(false)
+        .ts(1e-3);
     let path = tmp("wrongdims.bin");
     ctl::save(&path, &b.build()).unwrap();
     let (code, err) = rtd(&path, &rig());
     assert_eq!(code, 1);
-    assert!(err.contains("measurements"), "{err}");
+    assert!(
+        err.contains("designed for rig \"test\"") && err.contains("--foreign-controller"),
+        "{err}"
+    );
+    let (code, err) = rtd_with(&path, &rig(), &["--foreign-controller"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("the controller has 17 measurements, the rig 4"),
+        "{err}"
+    );
 }

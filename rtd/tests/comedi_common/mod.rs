@@ -216,3 +216,35 @@ offset = 1.0
 subdevice = 2
 channel = 3
 "#;
+
+/// RIG_IO's channel map on a whole rig, as `rtd` needs it (it verifies the controller against
+/// the rig's model and envelope): the 2DOF horizontal arm without its strain gauges, so that its
+/// 4 measurements (pots, tachos) and 2 inputs match the map, named "rig-under-test".
+#[allow(dead_code)]
+pub fn rig_io_full() -> String {
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let text = std::fs::read_to_string(configs.join("rig2dof-horizontal.toml")).unwrap();
+    let mut rig: toml::Table = toml::from_str(&text).unwrap();
+    rig.remove("io");
+    rig.insert("name".into(), "rig-under-test".into());
+    let params = configs.join("params.toml").canonicalize().unwrap();
+    rig.insert("params".into(), params.display().to_string().into());
+    for link in rig["links"].as_array_mut().unwrap() {
+        link.as_table_mut().unwrap().remove("strain_gauges");
+    }
+    let io = &RIG_IO[RIG_IO.find("[io]").unwrap()..];
+    format!("{}\n{io}", toml::to_string(&rig).unwrap())
+}
+
+/// A constant-output controller of u = `u0` for [`rig_io_full`], bound to it.
+#[allow(dead_code)]
+pub fn rig_io_controller(rig_file: &std::path::Path, u0: [f64; 2]) -> ctl::Artifact {
+    let rig = model::load_rig(rig_file).expect("rig_io_full loads");
+    let mut a = ctl::testing::ArtifactBuilder::new(4, 2, 4, 2)
+        .ts(1e-3)
+        .integral(false)
+        .point(move |_, p| p.u0 = u0.to_vec())
+        .build();
+    ctl::testing::fit_to_rig(&mut a, &rig);
+    a
+}

@@ -115,6 +115,14 @@ pub fn artifact(u0: f64, k: f64) -> ctl::Artifact {
     b.limits(l).build()
 }
 
+/// [`artifact`] as `rtd` runs it on [`rig_file`]: bound to that rig, its limits narrowed into
+/// the rig's envelope (for runs of the binary; in-process runs skip the verification of step 1).
+pub fn bound_artifact(u0: f64, k: f64) -> ctl::Artifact {
+    let mut a = artifact(u0, k);
+    ctl::testing::fit_to_rig(&mut a, &model::load_rig(&rig_file()).unwrap());
+    a
+}
+
 /// The real controller step (`ctl::Runner`, as `design simulate` runs it) holding its start.
 pub fn law(a: &ctl::Artifact) -> rtd::looping::CtlLaw {
     let ctx = ctl::ReferenceContext::from_artifact(a);

@@ -15,8 +15,7 @@ use std::time::Duration;
 /// A 3 V constant drive with the joint range narrowed to ±0.3 rad: JOINT_OUT_OF_RANGE within
 /// ~0.15 s of plant time.
 fn write_faulting_ctl(path: &Path) {
-    let mut a = artifact(3.0, 0.0);
-    ctl::testing::fit_to_rig(&mut a, &model::load_rig(&rig_file()).unwrap());
+    let mut a = bound_artifact(3.0, 0.0);
     a.limits.joint_min = vec![-0.3];
     a.limits.joint_max = vec![0.3];
     ctl::save(path, &a).unwrap();

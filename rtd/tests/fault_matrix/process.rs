@@ -106,10 +106,7 @@ pub(crate) fn scratch(tag: &str) -> PathBuf {
 /// `ctl.bin` for the rig file: the constant-drive controller of `u0` volts (its services are
 /// named by `--telemetry-name`, see [`rtd`]).
 pub(crate) fn write_ctl(path: &Path, u0: f64) {
-    let mut a = artifact(u0, 0.0);
-    let rig = model::load_rig(&rig_file()).unwrap();
-    ctl::testing::fit_to_rig(&mut a, &rig);
-    ctl::save(path, &a).unwrap();
+    ctl::save(path, &bound_artifact(u0, 0.0)).unwrap();
 }
 
 /// `rtd --sim` in real time at normal priority (as a dry run from whatever user runs the test).
@@ -261,7 +258,7 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
         "{}",
         String::from_utf8_lossy(&held.stderr)
     );
-    assert!(reset(&ctl, &rig.0).status.success());
+    assert!(reset(&ctl, RIG_NAME).status.success());
 
     // The restart cleans up by itself and serves the telemetry of a new run.
     let second = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "1.0"])
