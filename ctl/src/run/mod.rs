@@ -54,6 +54,6 @@ mod writer;
 
 pub use error::RunError;
 pub use generic::Counts;
-pub use reader::Run;
+pub use reader::{CutRow, Run};
 pub use schema::{Column, Role, RunSchema};
 pub use writer::{RunRow, RunWriter};

@@ -15,18 +15,62 @@ pub struct Run {
     pub columns: Vec<Column>,
     /// `data[c][k]`: sample k of column c.
     pub data: Vec<Vec<f64>>,
+    /// The last line, when [`Run::read`] left it out because it has no end of line: a row the
+    /// writer never finished (a logger killed, a full disk). Callers warn with it.
+    pub cut: Option<CutRow>,
     index: HashMap<String, usize>,
 }
 
+/// A last line without its newline, left out of a [`Run`] (see [`Run::read`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CutRow {
+    /// Its line number (the header is line 1).
+    pub line: usize,
+    /// Its length, bytes.
+    pub bytes: usize,
+}
+
+impl CutRow {
+    /// The warning to print: file, line and what was kept.
+    pub fn warning(&self, path: &str, rows: usize) -> String {
+        format!(
+            "{path}: line {} ({} bytes) has no end of line, a row cut short (a logger killed or a full disk?): read the {rows} whole rows before it",
+            self.line, self.bytes
+        )
+    }
+}
+
 impl Run {
-    /// Read and parse a run file.
+    /// Read and parse a run file. Every row a writer finishes ends with a newline, so a last
+    /// data line without one is a row cut short (the writer killed, the disk full): it is left
+    /// out and named in [`Run::cut`], and the whole rows before it are read.
     pub fn read(path: &Path) -> Result<Run, RunError> {
         let p = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
             path: p.clone(),
             source,
         })?;
-        Run::parse(&text, &p)
+        Run::parse_whole_rows(&text, &p)
+    }
+
+    /// [`Run::parse`] of the text up to its last newline, with a last line that has none (and
+    /// is not the header) left out and reported in [`Run::cut`].
+    pub fn parse_whole_rows(text: &str, path: &str) -> Result<Run, RunError> {
+        let whole = text.rfind('\n').map_or(0, |i| i + 1);
+        let tail = &text[whole..];
+        let head = &text[..whole];
+        let header_seen = head
+            .lines()
+            .any(|l| !l.trim().is_empty() && !l.starts_with('#'));
+        if tail.trim().is_empty() || !header_seen {
+            return Run::parse(text, path);
+        }
+        let mut run = Run::parse(head, path)?;
+        run.cut = Some(CutRow {
+            line: head.lines().count() + 1,
+            bytes: tail.len(),
+        });
+        Ok(run)
     }
 
     /// Parse the text of a run file; `path` is used in messages. Lines starting with `#` and
@@ -89,6 +133,7 @@ impl Run {
             schema,
             columns,
             data,
+            cut: None,
             index,
         })
     }

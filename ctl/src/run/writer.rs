@@ -82,6 +82,15 @@ impl<W: Write> RunWriter<W> {
         &self.schema
     }
 
+    /// The underlying writer (a logger's file, to flush it by time or read its counts).
+    pub fn get_mut(&mut self) -> &mut W {
+        &mut self.out
+    }
+
+    pub fn get_ref(&self) -> &W {
+        &self.out
+    }
+
     /// Rows written so far.
     pub fn rows(&self) -> u64 {
         self.rows

@@ -2,7 +2,6 @@
 //! goals, the pass/fail table. Exit 0 when every goal is met, 1 when one fails, 2 on bad input.
 
 use crate::eval::{self, GoalRow, Goals, Metrics, StepMetrics};
-use crate::run::Run;
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -40,7 +39,7 @@ pub fn run(args: EvaluateArgs) -> ExitCode {
 
 fn evaluate(args: &EvaluateArgs) -> Result<bool, Box<dyn std::error::Error>> {
     let goals = args.goals.as_deref().map(Goals::read).transpose()?;
-    let run = Run::read(&args.run)?;
+    let run = super::read_run(&args.run)?;
     let metrics = eval::evaluate(&run)?;
     let rows = goals.map(|g| eval::check(&metrics, &g));
     let pass = rows.iter().flatten().all(|r| r.pass);

@@ -34,6 +34,16 @@ pub fn bad_input(e: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// Reads a run file; a last row cut short (a logger killed, a full disk) is left out with a
+/// warning on stderr, so the whole rows before it are still evaluated or plotted.
+pub fn read_run(path: &std::path::Path) -> Result<crate::run::Run, crate::run::RunError> {
+    let run = crate::run::Run::read(path)?;
+    if let Some(cut) = &run.cut {
+        eprintln!("warning: {}", cut.warning(&run.path, run.len()));
+    }
+    Ok(run)
+}
+
 /// Print `out` (JSON text or a report) and return success.
 pub fn print(out: &str) -> ExitCode {
     use std::io::Write;

@@ -61,7 +61,7 @@ fn plot_runs(args: &PlotArgs) -> Result<PlotSummary, Box<dyn std::error::Error>>
     let runs = args
         .runs
         .iter()
-        .map(|p| Run::read(p))
+        .map(|p| super::read_run(p))
         .collect::<Result<Vec<_>, _>>()?;
     let labels: Vec<String> = match &args.labels {
         Some(l) => {
