@@ -22,7 +22,7 @@ impl Drop for Run {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
-        let _ = std::fs::remove_file(&self.csv);
+        remove_run_files(&self.csv);
         let _ = std::fs::remove_file(&self.summary);
     }
 }
@@ -38,7 +38,7 @@ fn spawn_logger(rig: &str, extra: &[&str]) -> Run {
         .arg(&summary)
         .args(extra)
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
     Run {

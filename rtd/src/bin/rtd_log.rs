@@ -8,8 +8,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// Subscribes to `flexarm/<rig>/telemetry` and writes every sample as a CSV row (the columns of
-/// `design simulate`). Lost samples are counted from gaps in the sequence numbers. SIGINT or
-/// SIGTERM flush the file and end cleanly.
+/// `design simulate`), and the daemon's events (faults, state changes, command answers) as JSON
+/// lines beside it. Never overwrites a file: when `-o run.csv` exists, or the daemon restarts,
+/// the next run goes to `run.1.csv` (`run.1.events.jsonl`), `run.2.csv`, … Lost samples are
+/// counted from gaps in the sequence numbers. SIGINT or SIGTERM flush and fsync the files and
+/// end cleanly; a file that cannot be written (a full disk) ends at its last whole row, and
+/// rtd-log reports the rows it could not write and exits 1.
 #[derive(Parser, Debug)]
 #[command(
     name = "rtd-log",
@@ -22,7 +26,8 @@ struct Args {
     /// running, waiting for one to appear.
     #[arg(long)]
     rig: Option<String>,
-    /// Output CSV.
+    /// Output CSV of the first run (events beside it in <stem>.events.jsonl); taken names and
+    /// later daemon runs get <stem>.1.<ext>, <stem>.2.<ext>, …
     #[arg(short = 'o', long = "output")]
     output: PathBuf,
     /// Stop after S seconds (from the start of rtd-log).
@@ -76,6 +81,16 @@ fn run(args: Args) -> Result<(), String> {
         ..LogOptions::new(&args.output)
     };
     let summary = logger::run(&opts, &STOP).map_err(|e| e.to_string())?;
+    // Said first: writing the summary below may fail on the same full disk.
+    let failed = summary.write_error.as_ref().map(|e| {
+        format!(
+            "{e}: {} rows and {} events not written; the files end at their last whole line ({} rows)",
+            summary.rows_unwritten, summary.events_unwritten, summary.rows
+        )
+    });
+    if let Some(f) = &failed {
+        eprintln!("rtd-log: {f}");
+    }
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     if let Some(path) = &args.summary_json {
         std::fs::write(path, format!("{json}\n"))
@@ -86,7 +101,10 @@ fn run(args: Args) -> Result<(), String> {
     } else {
         println!("{}", summary.text());
     }
-    Ok(())
+    match failed {
+        None => Ok(()),
+        Some(_) => Err("stopped: a file could not be written (above)".into()),
+    }
 }
 
 fn main() -> ExitCode {

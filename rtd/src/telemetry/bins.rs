@@ -1,6 +1,6 @@
 //! A coarse 1-2-5 histogram of durations for `rtd-log`'s summary (the soak report's wake-up
 //! latency histogram): bins `[0, 1) µs, [1, 2), [2, 5), [5, 10), …, [500, 1000)` and
-//! `≥ 1 ms`. Computed off the real-time path from the values the logger keeps anyway.
+//! `≥ 1 ms`. Counted off the real-time path, one sample at a time ([`bin_of`]).
 
 /// Upper edges of the bins, µs; one more bin (no upper edge) holds everything from 1 ms on.
 pub const EDGES_US: [u64; 10] = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000];
@@ -13,28 +13,32 @@ pub struct Bin {
     pub count: u64,
 }
 
-/// The histogram of `values_ns` (negative values, which a sane clock never gives, count in the
-/// first bin).
-pub fn histogram(values_ns: &[i64]) -> Vec<Bin> {
-    let mut bins: Vec<Bin> = EDGES_US
+/// The bin of `v_ns` (negative values, which a sane clock never gives, count in the first).
+pub fn bin_of(v_ns: i64) -> usize {
+    EDGES_US
         .iter()
-        .map(|&e| Bin {
-            below_us: Some(e),
-            count: 0,
-        })
-        .chain(std::iter::once(Bin {
-            below_us: None,
-            count: 0,
-        }))
-        .collect();
+        .position(|&e| v_ns < (e * 1000) as i64)
+        .unwrap_or(EDGES_US.len())
+}
+
+/// The bins of per-bin counts (what a streaming counter kept, see [`bin_of`]).
+pub fn from_counts(counts: &[u64; EDGES_US.len() + 1]) -> Vec<Bin> {
+    EDGES_US
+        .iter()
+        .map(|&e| Some(e))
+        .chain(std::iter::once(None))
+        .zip(counts)
+        .map(|(below_us, &count)| Bin { below_us, count })
+        .collect()
+}
+
+/// The histogram of `values_ns`.
+pub fn histogram(values_ns: &[i64]) -> Vec<Bin> {
+    let mut counts = [0; EDGES_US.len() + 1];
     for &v in values_ns {
-        let k = EDGES_US
-            .iter()
-            .position(|&e| v < (e * 1000) as i64)
-            .unwrap_or(EDGES_US.len());
-        bins[k].count += 1;
+        counts[bin_of(v)] += 1;
     }
-    bins
+    from_counts(&counts)
 }
 
 #[cfg(test)]

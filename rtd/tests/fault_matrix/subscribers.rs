@@ -4,7 +4,7 @@
 
 use crate::common::*;
 use crate::loop_common::Log;
-use crate::telemetry_common::{RigGuard, config, wait_until};
+use crate::telemetry_common::{RigGuard, config, remove_run_files, wait_until};
 use iceoryx2::prelude::*;
 use rtd::looping::{LoopConfig, Monotonic, Outcome, Percentiles, RtLoop, Shared};
 use rtd::state::State;
@@ -127,7 +127,7 @@ impl Drop for Logger {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
-        let _ = std::fs::remove_file(&self.csv);
+        remove_run_files(&self.csv);
         let _ = std::fs::remove_file(&self.json);
     }
 }

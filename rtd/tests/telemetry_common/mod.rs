@@ -108,3 +108,15 @@ pub fn dead_node_named(name: &str) -> bool {
     .unwrap();
     found
 }
+
+/// Removes the files `rtd-log -o csv` may have written: `csv` and its events, and the
+/// numbered runs after it (`x.1.csv`, …) up to the first missing one.
+pub fn remove_run_files(csv: &std::path::Path) {
+    for k in 0..1000 {
+        let (c, e) = rtd::telemetry::logger::runfiles::names(csv, k);
+        let found = std::fs::remove_file(&c).is_ok() | std::fs::remove_file(&e).is_ok();
+        if !found && k > 0 {
+            break;
+        }
+    }
+}

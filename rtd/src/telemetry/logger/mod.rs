@@ -1,35 +1,40 @@
-//! `rtd-log`: subscribes to a rig's telemetry and writes the run CSV ([`ctl::run`]), with the
-//! columns the daemon publishes (`RunSchema::from_artifact(..).header()`, the same as
-//! `design simulate` writes) or, when none is published, [`RunSchema::generic`] ones.
+//! `rtd-log`: subscribes to a rig's telemetry and events and writes them to run files: the run
+//! CSV ([`ctl::run`]), with the columns the daemon publishes (`RunSchema::from_artifact(..)
+//! .header()`, the same as `design simulate` writes) or, when none is published,
+//! [`RunSchema::generic`] ones, and the events beside it as JSON lines.
 //!
-//! It counts lost samples from sequence gaps (`seq - last_seq - 1` per sample), keeps every
-//! wake-up latency and compute time for exact percentiles, and stops — flushing the CSV — when
-//! the stop flag is raised (SIGINT/SIGTERM in the binary), after `duration`, or, with
-//! `until_daemon_exits`, once the daemon's publisher is gone and its queue drained.
+//! It keeps every row it is given (issue 14): it never opens an existing file (`run.csv`
+//! taken → `run.1.csv`, [`runfiles`]); every daemon run gets its own files ([`recorder`]);
+//! rows reach the file within 64 rows or 50 ms, and are fsynced at the end ([`linefile`]);
+//! a failed write (full disk, EIO) leaves the file at its last whole row, counts the rows
+//! that did not make it, and ends the logger with an error. It counts lost samples from
+//! sequence gaps (`seq - last_seq - 1` per sample) and keeps streaming histograms of the
+//! wake-up latency and compute time ([`stats`]: constant memory). It stops when the stop flag
+//! is raised (SIGINT/SIGTERM in the binary), after `duration`, or, with `until_daemon_exits`,
+//! once the daemon's publisher is gone and its queue drained.
+
+pub mod linefile;
+pub mod recorder;
+pub mod runfiles;
+pub mod stats;
 
 use super::TelemetryError;
-use super::sample::{MAX_J, MAX_S, MAX_U, MAX_X, MAX_Y, SAMPLE_VERSION, Sample};
+use super::sample::{Event, MAX_J, MAX_S, MAX_U, MAX_X, MAX_Y, SAMPLE_VERSION, Sample};
 use super::services::{self, SchemaText};
-use ctl::run::{Counts, RunError, RunSchema, RunWriter};
+use ctl::run::{Counts, RunError, RunSchema};
 use iceoryx2::prelude::*;
-use std::fs::File;
-use std::io::BufWriter;
+use iceoryx2::service::header::payload_header::PayloadHeader;
+use recorder::Recorder;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// A failure of `rtd-log`.
+/// A failure of `rtd-log` before or outside its files (those end up in
+/// [`LogSummary::write_error`], with the summary).
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
     #[error(transparent)]
     Telemetry(#[from] TelemetryError),
-    #[error("{path}: {source}")]
-    Csv { path: PathBuf, source: RunError },
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
     #[error("several rigs publish telemetry ({0}); choose one with --rig")]
     AmbiguousRig(String),
     #[error("the schema of rig {rig} is not a run CSV header: {source}")]
@@ -41,16 +46,21 @@ pub enum LogError {
 pub struct LogOptions {
     /// The rig; `None` picks the only rig whose telemetry service exists (waiting for one).
     pub rig: Option<String>,
+    /// The first run's CSV; later runs (or when it exists) `<stem>.1.<ext>`, … Events go to
+    /// `<stem>.events.jsonl` beside it.
     pub output: PathBuf,
     /// Stop after this long from the start.
     pub duration: Option<Duration>,
     /// Stop when the daemon's publisher has gone away (after one was seen).
     pub until_daemon_exits: bool,
-    /// How often the subscriber is drained.
+    /// How often the subscribers are drained.
     pub poll_period: Duration,
-    /// How long to wait for the controller's CSV header after connecting before falling back
-    /// to numbered column names.
+    /// How long the first samples of a run are held waiting for its CSV header (while a
+    /// header publisher exists) before falling back to numbered column names. Part of the
+    /// bound on unwritten rows: keep it well under 100 ms.
     pub schema_wait: Duration,
+    /// When rows are written to the file.
+    pub flush: linefile::FlushPolicy,
 }
 
 impl LogOptions {
@@ -61,12 +71,13 @@ impl LogOptions {
             duration: None,
             until_daemon_exits: false,
             poll_period: Duration::from_millis(1),
-            schema_wait: Duration::from_millis(1000),
+            schema_wait: Duration::from_millis(50),
+            flush: linefile::FlushPolicy::default(),
         }
     }
 }
 
-/// Percentiles of a distribution, ns.
+/// Percentiles of a distribution, ns (within 0.8 %, see [`stats`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Percentiles {
     pub p50: i64,
@@ -75,45 +86,41 @@ pub struct Percentiles {
     pub max: i64,
 }
 
-impl Percentiles {
-    /// Nearest-rank percentiles of `v` (sorted in place); all zero when empty.
-    pub fn of(v: &mut [i64]) -> Self {
-        if v.is_empty() {
-            return Percentiles::default();
-        }
-        v.sort_unstable();
-        let rank = |p: f64| v[(((p * v.len() as f64).ceil() as usize).max(1) - 1).min(v.len() - 1)];
-        Percentiles {
-            p50: rank(0.50),
-            p99: rank(0.99),
-            p999: rank(0.999),
-            max: v[v.len() - 1],
-        }
-    }
-}
-
 /// What `rtd-log` saw; `--summary-json` writes it.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct LogSummary {
-    /// Samples received (and written, unless malformed).
+    /// Samples received.
     pub samples: u64,
-    /// Samples lost: the sum of the sequence gaps.
+    /// Samples lost: the sum of the sequence gaps within each run.
     pub lost: u64,
     pub first_seq: Option<u64>,
     pub last_seq: Option<u64>,
-    /// Rows written to the CSV.
+    /// Rows on the files.
     pub rows: u64,
+    /// Rows received that are not on a file: a write failed (see `write_error`).
+    pub rows_unwritten: u64,
     /// Samples skipped: other version, counts above the maxima or not matching the header.
     pub malformed: u64,
-    /// Times seq went backwards (a new daemon run); each restarts the gap count.
+    /// New daemon runs after the first (its node changed, or seq went back): each got new
+    /// files and restarts the gap count.
     pub restarts: u64,
+    /// Events on the files.
+    pub events: u64,
+    pub events_unwritten: u64,
+    /// Events of a daemon run that never sent a sample, beyond what is held for it.
+    pub events_dropped: u64,
     pub rig: String,
-    /// Whether the columns carry the controller's names (else numbered).
+    /// Whether every file's columns carry the controller's names (else numbered).
     pub named_columns: bool,
     pub latency_ns: Percentiles,
     pub compute_ns: Percentiles,
     /// Wake-up latencies in 1-2-5 bins ([`super::bins`]).
     pub latency_histogram: Vec<super::bins::Bin>,
+    /// One entry per run file, in order.
+    pub runs: Vec<runfiles::RunFileSummary>,
+    /// The first file that could not be created or written, and why: the logger stopped
+    /// there (and `rtd-log` exits non-zero).
+    pub write_error: Option<String>,
 }
 
 impl LogSummary {
@@ -128,7 +135,7 @@ impl LogSummary {
             }
             _ => String::new(),
         };
-        let text = format!(
+        let mut text = format!(
             "rig {}: {} samples, {} lost (seq {}..{}), {} rows, {} malformed\n\
              wake-up latency ns: p50 {} p99 {} p99.9 {} max {}\n\
              compute time ns:    p50 {} p99 {} p99.9 {} max {}",
@@ -148,6 +155,23 @@ impl LogSummary {
             self.compute_ns.p999,
             self.compute_ns.max,
         );
+        for r in &self.runs {
+            text += &format!(
+                "\n{}: {} rows (seq {}..{}), {}: {} events",
+                r.csv.display(),
+                r.rows,
+                seq(r.first_seq),
+                seq(r.last_seq),
+                r.events_file.display(),
+                r.events
+            );
+        }
+        if let Some(e) = &self.write_error {
+            text += &format!(
+                "\nWRITE FAILED: {e}: {} rows and {} events not written (the files end at their last whole line)",
+                self.rows_unwritten, self.events_unwritten
+            );
+        }
         text + &joined
     }
 }
@@ -175,7 +199,7 @@ pub fn rigs_with_telemetry() -> Result<Vec<String>, TelemetryError> {
 }
 
 /// The group sizes of a sample, `None` for another version or counts above the maxima.
-fn counts_of(s: &Sample) -> Option<Counts> {
+pub fn counts_of(s: &Sample) -> Option<Counts> {
     let ok = s.version == SAMPLE_VERSION
         && (s.n_j as usize) <= MAX_J
         && (s.n_y as usize) <= MAX_Y
@@ -193,108 +217,13 @@ fn counts_of(s: &Sample) -> Option<Counts> {
     })
 }
 
-struct Recorder {
-    writer: Option<RunWriter<BufWriter<File>>>,
-    schema: Option<RunSchema>,
-    summary: LogSummary,
-    latency: Vec<i64>,
-    compute: Vec<i64>,
-    path: PathBuf,
+/// The id of the iceoryx2 node that sent a sample: one per daemon process.
+fn node_of<H: PayloadHeader>(h: &H) -> u128 {
+    h.node_id().value()
 }
 
-impl Recorder {
-    fn record(&mut self, s: &Sample) -> Result<(), LogError> {
-        self.summary.samples += 1;
-        match self.summary.last_seq {
-            None => self.summary.first_seq = Some(s.seq),
-            Some(last) if s.seq > last => self.summary.lost += s.seq - last - 1,
-            Some(_) => self.summary.restarts += 1,
-        }
-        self.summary.last_seq = Some(s.seq);
-        let Some(counts) = counts_of(s) else {
-            self.summary.malformed += 1;
-            return Ok(());
-        };
-        if self.writer.is_none() {
-            let schema = match self.schema.take() {
-                Some(sc) if sc.counts() == counts => {
-                    self.summary.named_columns = true;
-                    sc
-                }
-                _ => RunSchema::generic(counts),
-            };
-            let file = File::create(&self.path).map_err(|source| LogError::Io {
-                path: self.path.clone(),
-                source,
-            })?;
-            let file = BufWriter::with_capacity(1 << 16, file);
-            let w = RunWriter::new(file, schema).map_err(|source| LogError::Csv {
-                path: self.path.clone(),
-                source,
-            })?;
-            self.writer = Some(w);
-        }
-        let w = self.writer.as_mut().expect("created above");
-        if w.schema().counts() != counts {
-            self.summary.malformed += 1;
-            return Ok(());
-        }
-        w.write_row(&s.row()).map_err(|source| LogError::Csv {
-            path: self.path.clone(),
-            source,
-        })?;
-        self.summary.rows += 1;
-        self.latency.push(s.wakeup_latency_ns);
-        self.compute.push(s.compute_ns as i64);
-        Ok(())
-    }
-
-    fn finish(mut self) -> Result<LogSummary, LogError> {
-        match self.writer.take() {
-            Some(w) => {
-                let f = w
-                    .into_inner()
-                    .map_err(|source| LogError::Csv {
-                        path: self.path.clone(),
-                        source,
-                    })?
-                    .into_inner()
-                    .map_err(|e| LogError::Io {
-                        path: self.path.clone(),
-                        source: e.into_error(),
-                    })?;
-                f.sync_all().map_err(|source| LogError::Io {
-                    path: self.path.clone(),
-                    source,
-                })?;
-            }
-            None => {
-                // No sample arrived: still leave a file with the header we know.
-                self.summary.named_columns = self.schema.is_some();
-                let schema = self
-                    .schema
-                    .take()
-                    .unwrap_or_else(|| RunSchema::generic(Counts::default()));
-                let file = File::create(&self.path).map_err(|source| LogError::Io {
-                    path: self.path.clone(),
-                    source,
-                })?;
-                RunWriter::new(file, schema)
-                    .and_then(|w| w.into_inner())
-                    .map_err(|source| LogError::Csv {
-                        path: self.path.clone(),
-                        source,
-                    })?;
-            }
-        }
-        self.summary.latency_ns = Percentiles::of(&mut self.latency);
-        self.summary.latency_histogram = super::bins::histogram(&self.latency);
-        self.summary.compute_ns = Percentiles::of(&mut self.compute);
-        Ok(self.summary)
-    }
-}
-
-/// Runs the logger until `stop` is raised, the duration ends or (optionally) the daemon exits.
+/// Runs the logger until `stop` is raised, the duration ends, (optionally) the daemon exits,
+/// or a file cannot be written ([`LogSummary::write_error`]).
 pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError> {
     let start = Instant::now();
     let done = |stop: &AtomicBool| {
@@ -307,20 +236,13 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
             name: "rtd-log".into(),
             what: format!("{e:?}"),
         })?;
-    let mut rec = Recorder {
-        writer: None,
-        schema: None,
-        summary: LogSummary::default(),
-        latency: Vec::with_capacity(1 << 16),
-        compute: Vec::with_capacity(1 << 16),
-        path: opts.output.clone(),
-    };
+    let mut rec = Recorder::new(&opts.output, opts.flush, opts.schema_wait);
 
     // Find the rig and wait for its telemetry service.
     let (rig, factory) = loop {
         if done(stop) {
-            rec.summary.rig = opts.rig.clone().unwrap_or_default();
-            return rec.finish();
+            rec.set_rig(opts.rig.as_deref().unwrap_or_default());
+            return Ok(rec.finish());
         }
         let rig = match &opts.rig {
             Some(r) => Some(r.clone()),
@@ -340,65 +262,25 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         }
         std::thread::sleep(Duration::from_millis(10));
     };
-    rec.summary.rig = rig.clone();
+    rec.set_rig(&rig);
     let subscriber = services::telemetry_subscriber(&factory, &rig)?;
-
-    // Samples that arrive while the header is awaited: kept, and written once it is known, so
-    // that the subscriber's queue cannot overflow meanwhile (at 10 kHz it holds 0.1 s).
-    let mut pending: Vec<Sample> = Vec::new();
-    let keep = |pending: &mut Vec<Sample>| {
-        while let Ok(Some(s)) = subscriber.receive() {
-            pending.push(*s.payload());
-        }
+    let port_err = |leaf: &str, e: &dyn std::fmt::Debug| TelemetryError::Service {
+        service: format!("flexarm/{rig}/{leaf}"),
+        what: format!("{e:?}"),
     };
 
-    // The controller's column names, if the daemon publishes them. The daemon creates its
-    // services one after the other: wait a little for this one to appear too.
-    let until = Instant::now() + opts.schema_wait;
-    let mut schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
-    while schema_service.is_none() && Instant::now() < until && !done(stop) {
-        keep(&mut pending);
-        std::thread::sleep(opts.poll_period);
-        schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
-    }
-    if let Some(sf) = schema_service {
-        let sub = sf
-            .subscriber_builder()
-            .history_request(1)
-            .create()
-            .map_err(|e| TelemetryError::Service {
-                service: format!("flexarm/{rig}/schema"),
-                what: format!("{e:?}"),
-            })?;
-        while Instant::now() < until && !done(stop) {
-            if let Ok(Some(s)) = sub.receive() {
-                let header = s.payload().as_str().into_owned();
-                let service = format!("flexarm/{rig}/schema");
-                let schema = RunSchema::from_header(&header, &service).map_err(|source| {
-                    LogError::Schema {
-                        rig: rig.clone(),
-                        source,
-                    }
-                })?;
-                rec.schema = Some(schema);
-                break;
-            }
-            keep(&mut pending);
-            std::thread::sleep(opts.poll_period);
-        }
-    }
-    for s in &pending {
-        rec.record(s)?;
-    }
-    drop(pending);
-
-    // A sample received is a publisher seen, even one gone before this loop began.
-    let mut seen_publisher = rec.summary.samples > 0;
+    // The header and events services: the daemon creates them right after `telemetry`, so
+    // they are looked for until they exist (at most every 10 ms).
+    let mut schema = None;
+    let mut events = None;
+    let mut last_look: Option<Instant> = None;
+    let mut seen_publisher = false;
+    let mut daemon_gone = false;
     loop {
-        let finished = done(stop);
+        let finished = daemon_gone || done(stop);
         loop {
             match subscriber.receive() {
-                Ok(Some(s)) => rec.record(s.payload())?,
+                Ok(Some(s)) => rec.sample(node_of(s.header()), s.payload(), Instant::now()),
                 Ok(None) => break,
                 Err(e) => {
                     tracing::warn!(%rig, "receive failed: {e:?}");
@@ -406,49 +288,75 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
                 }
             }
         }
-        if finished {
+        let now = Instant::now();
+        if (schema.is_none() || events.is_none())
+            && last_look.is_none_or(|t| now - t >= Duration::from_millis(10))
+        {
+            last_look = Some(now);
+            if schema.is_none()
+                && let Some(f) = services::open::<SchemaText>(&node, &rig, "schema")?
+            {
+                let sub = f
+                    .subscriber_builder()
+                    .history_request(1)
+                    .create()
+                    .map_err(|e| port_err("schema", &e))?;
+                schema = Some((f, sub));
+            }
+            if events.is_none()
+                && let Some(f) = services::open::<Event>(&node, &rig, "events")?
+            {
+                let config = f.static_config();
+                let buffer = config.subscriber_max_buffer_size();
+                // The events sent before the logger connected, as far as the service keeps.
+                let history = config.history_size().min(buffer);
+                let sub = f
+                    .subscriber_builder()
+                    .buffer_size(buffer)
+                    .history_request(history)
+                    .create()
+                    .map_err(|e| port_err("events", &e))?;
+                events = Some(sub);
+            }
+        }
+        if let Some((_, sub)) = &schema {
+            while let Ok(Some(s)) = sub.receive() {
+                let header = s.payload().as_str().into_owned();
+                let service = format!("flexarm/{rig}/schema");
+                let parsed = RunSchema::from_header(&header, &service).map_err(|source| {
+                    LogError::Schema {
+                        rig: rig.clone(),
+                        source,
+                    }
+                })?;
+                rec.schema(node_of(s.header()), parsed);
+            }
+        }
+        if let Some(sub) = &events {
+            while let Ok(Some(e)) = sub.receive() {
+                rec.event(node_of(e.header()), e.payload());
+            }
+        }
+        let header_may_come = !finished
+            && schema
+                .as_ref()
+                .is_some_and(|(f, _)| f.dynamic_config().number_of_publishers() > 0);
+        rec.settle(now, header_may_come);
+        rec.tick(now);
+        if finished || rec.failed() {
             break;
         }
         if opts.until_daemon_exits {
-            let publishers = factory.dynamic_config().number_of_publishers();
-            if publishers > 0 {
+            // A sample received is a publisher seen, even one gone before this loop began.
+            seen_publisher |= rec.samples() > 0;
+            if factory.dynamic_config().number_of_publishers() > 0 {
                 seen_publisher = true;
             } else if seen_publisher {
-                // The publisher left; what it sent is already in our queue and was drained.
-                break;
+                // The publisher left: one more pass drains what it sent before.
+                daemon_gone = true;
             }
         }
         std::thread::sleep(opts.poll_period);
     }
-    rec.finish()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn percentiles_are_nearest_rank() {
-        let mut v: Vec<i64> = (1..=1000).rev().collect();
-        let p = Percentiles::of(&mut v);
-        assert_eq!(
-            p,
-            Percentiles {
-                p50: 500,
-                p99: 990,
-                p999: 999,
-                max: 1000
-            }
-        );
-        assert_eq!(Percentiles::of(&mut []), Percentiles::default());
-        assert_eq!(
-            Percentiles::of(&mut [7]),
-            Percentiles {
-                p50: 7,
-                p99: 7,
-                p999: 7,
-                max: 7
-            }
-        );
-    }
+    Ok(rec.finish())
 }
