@@ -27,6 +27,9 @@ out=out/dry-run
 overrun_policy=(--overrun-consecutive 0 --overrun-per-second 0)
 if [ "${DRYRUN_OVERRUN_POLICY:-}" = default ]; then overrun_policy=(); fi
 mkdir -p "$out"
+# rtd-log never overwrites a run file (an existing run.csv would send this run to run.1.csv):
+# this script's own output of an earlier time goes first.
+rm -f "$out"/run*.csv "$out"/run*.events.jsonl
 
 cargo build --release -q -p design -p rtd
 bin=${CARGO_TARGET_DIR:-target}/release

@@ -32,6 +32,9 @@ seconds=$((minutes * 60))
 as_root=()
 if [ "$(id -u)" = 0 ]; then as_root=(--allow-root); fi
 mkdir -p "$out"
+# rtd-log never overwrites a run file (an existing run.csv would send this run to run.1.csv):
+# this script's own output of an earlier time goes first.
+rm -f "$out"/run*.csv "$out"/run*.events.jsonl
 
 cargo build --release -q -p design -p rtd
 bin=${CARGO_TARGET_DIR:-target}/release
