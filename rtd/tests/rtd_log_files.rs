@@ -334,6 +334,11 @@ fn a_full_filesystem_leaves_whole_rows_counts_the_loss_and_exits_non_zero() {
         rows.len() as u64 + unwritten,
         "every sample received is on the file or counted: {s}"
     );
+    eprintln!(
+        "256 KiB tmpfs: {} rows on the file, {unwritten} counted unwritten; stderr: {}",
+        rows.len(),
+        err.trim()
+    );
     let why = s["write_error"].as_str().unwrap();
     assert!(why.contains("No space left on device"), "{why}");
     assert!(
