@@ -151,3 +151,29 @@ fn writer_counts_rows_refuses_wrong_shapes_and_reads_back_exactly() {
     assert_eq!(col.name, "fault");
     assert_eq!(fault[k], k as f64);
 }
+
+/// A last line without its newline is a row the writer never finished: `Run::read`'s parser
+/// leaves it out and names it; a whole file, or a header alone, reads as before.
+#[test]
+fn a_last_row_without_its_newline_is_left_out_and_named() {
+    let h = "t [s],ref_theta1 [rad],fault [1],payload_est [kg],payload_conf [1]";
+    let whole = format!("{h}\n0,1,0,0.1,1\n0.001,1,0,0.1,1\n");
+    let run = Run::parse_whole_rows(&whole, "w.csv").unwrap();
+    assert_eq!((run.len(), run.cut.clone()), (2, None));
+    // Cut inside the third row's last number: kept, `0.` would read as a confidence of 0.
+    let cut = format!("{whole}0.002,1,0,0.1,0.");
+    let run = Run::parse_whole_rows(&cut, "c.csv").unwrap();
+    assert_eq!(run.len(), 2);
+    assert_eq!(run.cut, Some(ctl::run::CutRow { line: 4, bytes: 16 }));
+    assert!(
+        run.cut
+            .unwrap()
+            .warning("c.csv", 2)
+            .starts_with("c.csv: line 4 (16 bytes) has no end of line"),
+    );
+    // Run::parse stays strict: the same text is a ragged or wrong row there, not silently cut.
+    assert!(Run::parse(&format!("{whole}0.002,0"), "c.csv").is_err());
+    // A header without its newline is still the header.
+    let run = Run::parse_whole_rows(h, "h.csv").unwrap();
+    assert_eq!((run.len(), run.cut), (0, None));
+}
