@@ -399,3 +399,85 @@ fn a_command_flood_with_malformed_commands_is_bounded_and_rejected() {
     assert_eq!(of(EventKind::CommandDropped), p.commands_dropped);
     assert!(p.commands_accepted + p.commands_dropped <= 1000, "{p:?}");
 }
+
+/// `rtd --sim` run twice (a clean exit, then a new start, as `rtd.service` restarts it) under
+/// one `rtd-log`: two run files, each read whole with its time increasing, each with the
+/// events of its own run beside it. The old logger appended the second run to the first file
+/// with time back at 0, and the reader refused the file.
+#[test]
+fn an_rtd_restart_under_one_rtd_log_starts_a_new_run_file() {
+    let rig = RigGuard::new("rtdrestart");
+    let dir = std::env::temp_dir().join(format!("fault-matrix-rtdrestart-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    struct Clean(PathBuf);
+    impl Drop for Clean {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+    let _clean = Clean(dir.clone());
+    let ctl = dir.join("ctl.bin");
+    let mut a = artifact(0.5, 1.0);
+    a.provenance.rig = rig.0.clone();
+    ctl::save(&ctl, &a).unwrap();
+    let csv = dir.join("run.csv");
+    let json = dir.join("s.json");
+    let mut logger = Proc::new(env!("CARGO_BIN_EXE_rtd-log"))
+        .args(["--rig", &rig.0, "--duration", "60", "-o"])
+        .arg(&csv)
+        .arg("--summary-json")
+        .arg(&json)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    for run in 0..2 {
+        let mut rtd = Proc::new(env!("CARGO_BIN_EXE_rtd"));
+        rtd.arg("--controller")
+            .arg(&ctl)
+            .arg("--sim")
+            .arg(rig_file())
+            .args(["--allow-non-rt", "--duration", "0.5"])
+            .args(["--wait-for-subscribers", "1"]);
+        if nix::unistd::geteuid().is_root() {
+            rtd.arg("--allow-root");
+        }
+        let out = rtd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "rtd run {run}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(logger.id() as i32),
+        nix::sys::signal::Signal::SIGTERM,
+    )
+    .unwrap();
+    assert!(logger.wait().unwrap().success());
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(summary["restarts"], 1, "{summary}");
+    assert_eq!(summary["lost"], 0, "{summary}");
+    for (file, events) in [
+        ("run.csv", "run.events.jsonl"),
+        ("run.1.csv", "run.1.events.jsonl"),
+    ] {
+        let run = ctl::run::Run::read(&dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            run.len() >= 500 && run.cut.is_none(),
+            "{file}: {} rows",
+            run.len()
+        );
+        assert_eq!(run.time()[0], 0.0, "{file} starts its run at t = 0");
+        let text = std::fs::read_to_string(dir.join(events)).unwrap();
+        assert!(
+            text.lines().any(|l| l.contains("\"state\":\"safe\"")),
+            "{events}: the run's end is recorded: {text}"
+        );
+    }
+    assert!(!dir.join("run.2.csv").exists());
+}
