@@ -169,7 +169,21 @@ impl LineFile {
             .rposition(|&b| b == b'\n')
             .map_or(0, |i| i + 1);
         let kept_lines = self.buf[..kept].iter().filter(|&&b| b == b'\n').count() as u64;
-        let truncated = kept == off || self.file.set_len(self.on_file_bytes + kept as u64).is_ok();
+        let cut = if kept == off {
+            Ok(())
+        } else {
+            self.file.set_len(self.on_file_bytes + kept as u64)
+        };
+        let truncated = cut.is_ok();
+        let e = match cut {
+            Ok(()) => e,
+            Err(te) => io::Error::new(
+                e.kind(),
+                format!(
+                    "{e}; cutting the file back to its last whole line failed too ({te}): it may end mid-row"
+                ),
+            ),
+        };
         self.on_file_bytes += kept as u64;
         self.on_file_lines += kept_lines;
         self.lost_lines += self.buf_lines - kept_lines;
