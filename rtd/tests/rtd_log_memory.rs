@@ -52,6 +52,14 @@ fn the_recorders_memory_does_not_grow_with_the_sample_count() {
     let dir = std::env::temp_dir().join(format!("rtdlog-mem-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
+    /// Removes the directory even when an assertion fails.
+    struct Clean(std::path::PathBuf);
+    impl Drop for Clean {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+    let _clean = Clean(dir.clone());
     let csv = dir.join("run.csv");
     let mut rec = Recorder::new(&csv, FlushPolicy::default(), Duration::from_millis(50));
     let feed = |rec: &mut Recorder, seqs: std::ops::Range<u64>| {
@@ -94,5 +102,4 @@ fn the_recorders_memory_does_not_grow_with_the_sample_count() {
         s.latency_histogram.iter().map(|b| b.count).sum::<u64>(),
         1_001_000
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
