@@ -248,3 +248,20 @@ pub fn fit_to_rig(a: &mut Artifact, rig: &model::config::Rig) {
     narrow(&mut l.y_min, &e.y_min, false);
     narrow(&mut l.y_max, &e.y_max, true);
 }
+
+/// Declares the closed-loop spectral radii that `crate::verify::recertify` computes from the
+/// artifact's own matrices (for hand-built controllers whose gains were edited; the builder
+/// declares ρ = 0.5). Leaves an artifact whose recomputation fails as it is.
+pub fn declare_true_rho(a: &mut Artifact) {
+    let np = a.states.len() - a.disturbance_states;
+    let c = a.controlled.len() / 2;
+    for p in &mut a.points {
+        if let Some(rho) = crate::verify::certificate::point_rho(p, np, c) {
+            p.rho = rho;
+        }
+    }
+    a.worst_rho = a.points.iter().map(|p| p.rho).fold(0.0, f64::max);
+    if let Ok(r) = crate::verify::recertify(a) {
+        a.worst_rho = r.grid_rho.max(r.midpoint_rho);
+    }
+}

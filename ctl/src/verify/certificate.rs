@@ -139,6 +139,12 @@ fn check_disturbance_structure(a: &Artifact, pt: &GridPoint, np: usize) -> Resul
     Ok(())
 }
 
+/// The closed-loop spectral radius of one grid point whose last `n − np` states are input
+/// disturbances (`c` joints); None when the eigenvalues do not converge.
+pub fn point_rho(pt: &GridPoint, np: usize, c: usize) -> Option<f64> {
+    PointMatrices::of(pt, np, c).rho()
+}
+
 /// All multi-indices of a grid of this shape, row-major (the last index fastest).
 fn multi_indices(shape: &[usize]) -> impl Iterator<Item = Vec<usize>> + '_ {
     let total: usize = shape.iter().product();

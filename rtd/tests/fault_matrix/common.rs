@@ -120,6 +120,7 @@ pub fn artifact(u0: f64, k: f64) -> ctl::Artifact {
 pub fn bound_artifact(u0: f64, k: f64) -> ctl::Artifact {
     let mut a = artifact(u0, k);
     ctl::testing::fit_to_rig(&mut a, &model::load_rig(&rig_file()).unwrap());
+    ctl::testing::declare_true_rho(&mut a);
     a
 }
 

@@ -418,9 +418,7 @@ fn an_rtd_restart_under_one_rtd_log_starts_a_new_run_file() {
     }
     let _clean = Clean(dir.clone());
     let ctl = dir.join("ctl.bin");
-    let mut a = artifact(0.5, 1.0);
-    a.provenance.rig = rig.0.clone();
-    ctl::save(&ctl, &a).unwrap();
+    ctl::save(&ctl, &bound_artifact(0.5, 1.0)).unwrap();
     let csv = dir.join("run.csv");
     let json = dir.join("s.json");
     let mut logger = Proc::new(env!("CARGO_BIN_EXE_rtd-log"))
@@ -439,7 +437,11 @@ fn an_rtd_restart_under_one_rtd_log_starts_a_new_run_file() {
             .arg("--sim")
             .arg(rig_file())
             .args(["--allow-non-rt", "--duration", "0.5"])
-            .args(["--wait-for-subscribers", "1"]);
+            .args(["--wait-for-subscribers", "1", "--telemetry-name", &rig.0])
+            .arg("--state-dir")
+            .arg(dir.join("state"))
+            .arg("--lock-dir")
+            .arg(dir.join("lock"));
         if nix::unistd::geteuid().is_root() {
             rtd.arg("--allow-root");
         }
