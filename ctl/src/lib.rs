@@ -9,6 +9,8 @@
 //!   integral action with anti-windup, time update, schedule interpolation);
 //! - [`payload`]: the online payload estimator that drives the schedule's payload axis;
 //! - [`reference`]: reference signals, their spec grammar and the [`ReferenceShaper`];
+//! - [`guard`]: the guards that do not trust the controller (reference margin, following error,
+//!   divergence) and their parameters [`GuardLimits`], run by [`Runner`];
 //! - [`run`]: the run CSV that `design simulate` and `rtd-log` write and `design evaluate`/`plot`
 //!   read ([`run::RunSchema`], [`run::RunWriter`], [`run::Run`]);
 //! - [`testing`]: an [`testing::ArtifactBuilder`] for hand-built artifacts in tests.
@@ -27,6 +29,7 @@
 pub mod artifact;
 pub mod error;
 pub mod format;
+pub mod guard;
 pub mod payload;
 pub mod reference;
 pub mod run;
@@ -40,6 +43,7 @@ pub use artifact::{
 };
 pub use error::CtlError;
 pub use format::{FORMAT_VERSION, HEADER_LEN, MAGIC, from_bytes, load, save, to_bytes};
+pub use guard::GuardLimits;
 pub use reference::{Reference, ReferenceContext, ReferenceShaper};
 pub use runner::Runner;
 pub use runtime::{Controller, Fault, fault_bits};

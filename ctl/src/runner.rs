@@ -1,7 +1,11 @@
 //! The controller as a rig sees it each sample: the reference sampled at the controller's time,
-//! shaped by the joint range and rate limits, then the controller step. `design simulate` and
-//! `rtd` both run exactly this (allocation-free after [`Runner::new`]), which is what makes a simulation and an experiment comparable.
+//! shaped by the joint range (less the guards' margin) and rate limits, then the controller
+//! step, then the guards of [`crate::guard`] (following error, divergence), on by default with
+//! [`GuardLimits::defaults_for`]. `design simulate` and `rtd` both run exactly this
+//! (allocation-free after [`Runner::new`]), which is what makes a simulation and an experiment
+//! comparable.
 
+use crate::guard::{GuardLimits, Guards};
 use crate::runtime::SliceKind;
 use crate::{Artifact, Controller, CtlError, Fault, Reference, ReferenceShaper};
 
@@ -11,6 +15,7 @@ pub struct Runner {
     ctl: Controller,
     reference: Reference,
     shaper: ReferenceShaper,
+    guards: Guards,
     joint_meas: Vec<usize>,
     /// A fixed target set by an operator command; replaces `reference` once `has_target`.
     target: Vec<f64>,
@@ -28,10 +33,14 @@ impl Runner {
                 reference.joints()
             )));
         }
+        let ctl = Controller::new(a)?;
+        let guards = GuardLimits::defaults_for(a);
+        guards.check(a)?;
         Ok(Runner {
-            ctl: Controller::new(a)?,
+            ctl,
             reference,
             shaper: ReferenceShaper::from_artifact(a),
+            guards: Guards::new(guards, a.ts, a.inputs.len()),
             joint_meas: a.joint_angle_measurement.clone(),
             target: vec![0.0; nj],
             has_target: false,
@@ -40,16 +49,39 @@ impl Runner {
         })
     }
 
+    /// Replaces the guards' parameters (the reference margin included) after checking them
+    /// against the artifact's joint ranges ([`GuardLimits::check`]); the guards' history
+    /// restarts. Call it before [`Runner::start`]. Allocates.
+    pub fn set_guards(&mut self, g: &GuardLimits) -> Result<(), CtlError> {
+        let (lo, hi) = self.shaper.fault_range();
+        g.check_range(lo, hi)?;
+        self.shaper.set_margin(&g.reference_margin);
+        self.guards = Guards::new(g.clone(), self.ctl.ts(), self.ctl.dims().m);
+        Ok(())
+    }
+
+    /// The guards' parameters in force.
+    pub fn guards(&self) -> &GuardLimits {
+        self.guards.limits()
+    }
+
+    /// The range each joint's reference is clamped to: the joint range less the margin.
+    pub fn reference_range(&self) -> (&[f64], &[f64]) {
+        self.shaper.range()
+    }
+
     /// Arms the run at the first measurement: the shaped reference starts where the joints are,
-    /// so that the start is bumpless.
+    /// so that the start is bumpless, and the guards forget any earlier run.
     pub fn start(&mut self, y: &[f64]) {
         for (r, &k) in self.r.iter_mut().zip(&self.joint_meas) {
             *r = y.get(k).copied().unwrap_or(0.0);
         }
         self.shaper.reset(&self.r);
+        self.guards.reset();
     }
 
     /// One sample at controller time `t` (s since start): measurements `y` → voltages `u`.
+    /// A controller fault or a guard's trip writes 0 V to `u` and returns the fault.
     pub fn step(&mut self, t: f64, y: &[f64], u: &mut [f64]) -> Result<(), Fault> {
         if self.has_target {
             self.r_raw.copy_from_slice(&self.target);
@@ -57,11 +89,17 @@ impl Runner {
             self.reference.sample(t, &mut self.r_raw);
         }
         self.shaper.shape(&self.r_raw, &mut self.r);
-        self.ctl.step(y, &self.r, u)
+        self.ctl.step(y, &self.r, u)?;
+        let sat = self.ctl.saturation();
+        match self.guards.check(&self.r, y, &self.joint_meas, sat) {
+            Ok(()) => Ok(()),
+            Err(f) => self.ctl.trip(f, u),
+        }
     }
 
     /// Holds the joints' reference at `target` (one position per joint) from now on; the shaper
-    /// still enforces range and rate. Wrong lengths or non-finite values are refused.
+    /// still enforces range (less the margin: a target beyond it is clamped) and rate. Wrong
+    /// lengths or non-finite values are refused.
     pub fn set_target(&mut self, target: &[f64]) -> Result<(), Fault> {
         let nj = self.r.len();
         if target.len() < nj {

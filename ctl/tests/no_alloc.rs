@@ -132,6 +132,13 @@ fn runner_equals_its_parts_and_allocates_nothing() {
     let ctx = ReferenceContext::from_artifact(&a);
     let spec = "seq:move:0.5@0.1;sine:0.2,2@1";
     let mut runner = ctl::Runner::new(&a, Reference::parse(spec, &ctx).unwrap()).unwrap();
+    // The random measurements are far from the reference: without the following-error and
+    // divergence guards (tested below), the runner is the shaper (with its default margin) and
+    // the step.
+    let mut g = ctl::GuardLimits::defaults_for(&a);
+    g.following_error_max = vec![f64::INFINITY];
+    g.divergence_time = f64::INFINITY;
+    runner.set_guards(&g).unwrap();
     let (mut ctl, reference) = (
         Controller::new(&a).unwrap(),
         Reference::parse(spec, &ctx).unwrap(),
@@ -285,4 +292,42 @@ fn step_with_the_gravity_estimator_allocates_nothing() {
     assert_eq!(n, 0, "{n} allocations in 3000 steps");
     assert!(excited > 500, "the fit ran ({excited} excited samples)");
     assert!(c.payload_estimate().is_finite() && c.payload().is_finite());
+}
+
+/// The runner's guards (following error, divergence) allocate nothing, neither while they
+/// count nor when they trip, nor when a start resets them.
+#[test]
+fn the_guards_allocate_nothing_tripping_or_not() {
+    let a = ArtifactBuilder::new(2, 2, 2, 2)
+        .ts(1e-3)
+        .point(|_, pt| pt.u0 = vec![20.0, 0.0])
+        .build();
+    let ctx = ReferenceContext::from_artifact(&a);
+    let mut runner = ctl::Runner::new(&a, Reference::parse("hold", &ctx).unwrap()).unwrap();
+    let mut u = [0.0; 2];
+    let mut trips = [0usize; 2];
+    let (_, n) = counted(|| {
+        for round in 0..20 {
+            runner.start(&[0.0, 0.0]);
+            for k in 0..400 {
+                // Even rounds: joint 2 runs away unsaturated (following error); odd rounds:
+                // joint 1 at saturated input 1 (divergence).
+                let y = if round % 2 == 0 {
+                    [0.0, 0.004 * k as f64]
+                } else {
+                    [0.002 * k as f64, 0.0]
+                };
+                match runner.step(k as f64 * 1e-3, &y, &mut u) {
+                    Err(ctl::Fault::FollowingError { .. }) => trips[0] += 1,
+                    Err(ctl::Fault::Divergence { .. }) => trips[1] += 1,
+                    _ => {}
+                }
+            }
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in the guards");
+    assert!(
+        trips[0] > 0 && trips[1] > 0,
+        "both guards tripped: {trips:?}"
+    );
 }

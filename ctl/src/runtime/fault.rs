@@ -14,6 +14,8 @@ pub enum SliceKind {
 
 /// Why a step refused to compute a control (it wrote the safe output, 0 V, instead).
 ///
+/// The messages fit the 64 bytes of a telemetry event's reason.
+///
 /// Channel and joint numbers are 0-based indices into the artifact's `measurements` and joints;
 /// [`crate::Controller::describe_fault`] turns them into names (off the real-time path).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -43,6 +45,25 @@ pub enum Fault {
     /// The estimate or the control became non-finite (overflow); the controller re-initialises.
     #[error("controller state became non-finite; estimator reset")]
     NonFiniteState,
+    /// The joint has been further than its bound from the shaped reference for longer than
+    /// the guard's time ([`crate::GuardLimits`]): the arm is not following.
+    #[error("joint {joint} following error {error:.3} rad > {bound:.3} rad for {time:.3} s")]
+    FollowingError {
+        joint: usize,
+        /// Shaped reference − measured angle, rad.
+        error: f64,
+        bound: f64,
+        time: f64,
+    },
+    /// An input has been saturated on one side for `time` s while the largest joint error (that
+    /// of `joint`) grew by `growth` rad, more than the reference moved: the loop diverges.
+    #[error("diverging: saturated {time:.3} s, joint {joint} error {error:.3} rad (+{growth:.3})")]
+    Divergence {
+        joint: usize,
+        error: f64,
+        growth: f64,
+        time: f64,
+    },
 }
 
 /// Bits of the fault word ([`crate::Controller::fault_word`]), one per cause.
@@ -54,6 +75,10 @@ pub mod bits {
     pub const NON_FINITE_REFERENCE: u32 = 1 << 4;
     pub const NON_FINITE_PAYLOAD: u32 = 1 << 5;
     pub const NON_FINITE_STATE: u32 = 1 << 6;
+    /// The following-error guard tripped ([`crate::GuardLimits`]).
+    pub const FOLLOWING_ERROR: u32 = 1 << 7;
+    /// The divergence guard tripped: sustained saturation with a growing error.
+    pub const DIVERGENCE: u32 = 1 << 8;
 }
 
 impl Fault {
@@ -67,6 +92,8 @@ impl Fault {
             Fault::NonFiniteReference { .. } => bits::NON_FINITE_REFERENCE,
             Fault::NonFinitePayload { .. } => bits::NON_FINITE_PAYLOAD,
             Fault::NonFiniteState => bits::NON_FINITE_STATE,
+            Fault::FollowingError { .. } => bits::FOLLOWING_ERROR,
+            Fault::Divergence { .. } => bits::DIVERGENCE,
         }
     }
 }

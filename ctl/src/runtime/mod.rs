@@ -32,6 +32,8 @@
 //! angle outside `limits.joint_min..joint_max`, a non-finite reference or a wrong slice length
 //! makes `step` write 0 V to every output and return `Err(Fault)`; the estimator is not advanced.
 //! The fault word holds one bit per cause found in the latest step (0 after a good step).
+//! The guards of [`crate::guard`] run after the step, in [`crate::Runner`]; a trip is recorded
+//! here too (safe output, fault word) so that the controller's telemetry shows it.
 
 pub mod fault;
 mod law;
@@ -267,6 +269,11 @@ impl Controller {
         u.copy_from_slice(&self.u);
         self.fault_word = 0;
         Ok(())
+    }
+
+    /// A guard outside the step tripped after it: the latest output becomes the safe one.
+    pub(crate) fn trip(&mut self, fault: Fault, u: &mut [f64]) -> Result<(), Fault> {
+        self.refuse(fault, fault.bit(), u)
     }
 
     fn refuse(&mut self, fault: Fault, word: u32, u: &mut [f64]) -> Result<(), Fault> {

@@ -124,6 +124,26 @@ impl Controller {
                 a.limits.joint_min.get(joint).copied().unwrap_or(f64::NAN),
                 a.limits.joint_max.get(joint).copied().unwrap_or(f64::NAN)
             ),
+            Fault::FollowingError {
+                joint,
+                error,
+                bound,
+                time,
+            } => format!(
+                "joint {} is {error:.3} rad from its reference, beyond the following-error bound \
+                 ±{bound} rad for {time:.3} s",
+                joint + 1
+            ),
+            Fault::Divergence {
+                joint,
+                error,
+                growth,
+                time,
+            } => format!(
+                "diverging: the output was saturated for {time:.3} s while the error of joint {} \
+                 grew by {growth:.3} rad to {error:.3} rad",
+                joint + 1
+            ),
             other => other.to_string(),
         }
     }
