@@ -90,7 +90,7 @@ pub mod fault {
 
     /// Names of the set bits, for messages (off the real-time path).
     pub fn describe(word: u32) -> String {
-        const NAMES: [(u32, &str); 16] = [
+        const NAMES: [(u32, &str); 18] = [
             (WRONG_LENGTH, "wrong slice length"),
             (NON_FINITE_MEASUREMENT, "non-finite measurement"),
             (MEASUREMENT_OUT_OF_RANGE, "measurement out of range"),
@@ -98,6 +98,8 @@ pub mod fault {
             (NON_FINITE_REFERENCE, "non-finite reference"),
             (NON_FINITE_PAYLOAD, "non-finite payload"),
             (NON_FINITE_STATE, "controller state non-finite"),
+            (FOLLOWING_ERROR, "following error"),
+            (DIVERGENCE, "divergence"),
             (OVERRUN, "overrun policy"),
             (IO_READ, "I/O read"),
             (IO_WRITE, "I/O write"),

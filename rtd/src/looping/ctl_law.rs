@@ -23,6 +23,11 @@ impl CtlLaw {
         })
     }
 
+    /// Replaces the guards' parameters (see [`Runner::set_guards`]); before the loop starts.
+    pub fn set_guards(&mut self, g: &ctl::GuardLimits) -> Result<(), ctl::CtlError> {
+        self.runner.set_guards(g)
+    }
+
     pub fn controller(&self) -> &Controller {
         self.runner.controller()
     }

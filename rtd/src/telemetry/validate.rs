@@ -9,12 +9,14 @@
 use super::sample::{Command, CommandKind, MAX_J, N_ARGS};
 use std::fmt;
 
-/// The ranges commands must respect, from the controller artifact.
+/// The ranges commands must respect, from the controller artifact and its guards.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandLimits {
     /// Joints of the controller (reference arguments used).
     pub n_j: usize,
-    /// Reference range per joint, rad.
+    /// Reference range per joint, rad: the joint range less the guards' reference margin, the
+    /// range the shaper clamps to, so that an accepted reference never drives the joint into
+    /// its fault limit.
     pub joint_min: [f64; MAX_J],
     pub joint_max: [f64; MAX_J],
     /// Payload override range, kg (the schedule's payload grid).
@@ -23,14 +25,29 @@ pub struct CommandLimits {
 }
 
 impl CommandLimits {
-    /// Joint range from `limits`, payload range from the payload axis (empty range, so every
-    /// override rejected, when the schedule has no payload axis).
+    /// [`CommandLimits::new`] with the default guards ([`ctl::GuardLimits::defaults_for`]), those
+    /// [`ctl::Runner`] starts with.
     pub fn from_artifact(a: &ctl::Artifact) -> Self {
+        Self::new(a, &ctl::GuardLimits::defaults_for(a))
+    }
+
+    /// Reference range from `limits` less `guards.reference_margin` (pass the guards the
+    /// runner runs with), payload range from the payload axis (empty range, so every override
+    /// rejected, when the schedule has no payload axis).
+    pub fn new(a: &ctl::Artifact, guards: &ctl::GuardLimits) -> Self {
         let n_j = a.limits.joint_min.len().min(MAX_J);
         let mut joint_min = [0.0; MAX_J];
         let mut joint_max = [0.0; MAX_J];
-        joint_min[..n_j].copy_from_slice(&a.limits.joint_min[..n_j]);
-        joint_max[..n_j].copy_from_slice(&a.limits.joint_max[..n_j]);
+        let shaper = ctl::ReferenceShaper::with_margin(
+            &a.limits.joint_min,
+            &a.limits.joint_max,
+            &guards.reference_margin,
+            &a.limits.rate_max,
+            a.ts,
+        );
+        let (lo, hi) = shaper.range();
+        joint_min[..n_j].copy_from_slice(&lo[..n_j]);
+        joint_max[..n_j].copy_from_slice(&hi[..n_j]);
         let (payload_min, payload_max) = a
             .payload_range()
             .unwrap_or((f64::INFINITY, f64::NEG_INFINITY));
@@ -84,7 +101,8 @@ impl fmt::Display for Rejection {
             } => {
                 write!(
                     f,
-                    "reference joint {joint}: {value} rad outside [{min}, {max}]"
+                    "reference joint {joint}: {value} rad outside [{min}, {max}] (the joint \
+                     range less its margin)"
                 )
             }
             Rejection::PayloadRange { value, min, max } => {

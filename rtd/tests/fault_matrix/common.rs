@@ -111,10 +111,27 @@ pub fn artifact(u0: f64, k: f64) -> ctl::Artifact {
     b.limits(l).build()
 }
 
-/// The real controller step (`ctl::Runner`, as `design simulate` runs it) holding its start.
+/// A drive below the 1DOF rig's breakaway (stiction 0.15 N·m at 3.6 N·m/V): the arm creeps at
+/// ~0.015 rad/s, so that a constant-drive controller in a run of a few seconds stays within the
+/// following-error bound of its held reference (the guards are tested in `guards.rs`).
+pub const CREEP_V: f64 = 0.05;
+
+/// The real controller step (`ctl::Runner`, as `design simulate` runs it) holding its start,
+/// with the default guards.
 pub fn law(a: &ctl::Artifact) -> rtd::looping::CtlLaw {
     let ctx = ctl::ReferenceContext::from_artifact(a);
     rtd::looping::CtlLaw::new(a, ctl::Reference::parse("hold", &ctx).unwrap()).unwrap()
+}
+
+/// [`law`] without the following-error and divergence guards: for a constant drive that is
+/// meant to reach something else first (the joint limit), which they would trip before.
+pub fn law_unguarded(a: &ctl::Artifact) -> rtd::looping::CtlLaw {
+    let mut l = law(a);
+    let mut g = ctl::GuardLimits::defaults_for(a);
+    g.following_error_max.fill(f64::INFINITY);
+    g.divergence_time = f64::INFINITY;
+    l.set_guards(&g).unwrap();
+    l
 }
 
 /// Options of an in-process run: as fast as the machine goes (controller time still advances a
@@ -134,10 +151,20 @@ pub fn fast(cycles: u64) -> RtOptions {
 
 /// Runs the daemon in-process (steps 2–10, supervisor included) on `rec` with `a`'s controller.
 pub fn run(a: &ctl::Artifact, rec: Rec, opts: &RtOptions) -> (RunSummary, RecTel) {
+    run_law(a, law(a), rec, opts)
+}
+
+/// [`run`] with a given law (built from `a`).
+pub fn run_law(
+    a: &ctl::Artifact,
+    law: rtd::looping::CtlLaw,
+    rec: Rec,
+    opts: &RtOptions,
+) -> (RunSummary, RecTel) {
     let tel = RecTel::default();
     let s = daemon::run_with_port(
         a,
-        law(a),
+        law,
         rec,
         None,
         "sim+rec".into(),

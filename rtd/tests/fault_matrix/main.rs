@@ -14,6 +14,7 @@ mod loop_common;
 mod telemetry_common;
 
 mod common;
+mod guards;
 mod io;
 mod privilege;
 mod process;

@@ -38,7 +38,7 @@ fn as_root_rtd_refuses_or_becomes_the_user_with_only_two_capabilities() {
     let dir = std::env::temp_dir().join(format!("fault-matrix-user-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ctl = dir.join("ctl.bin");
-    ctl::save(&ctl, &artifact(1.0, 0.0)).unwrap();
+    ctl::save(&ctl, &artifact(CREEP_V, 0.0)).unwrap();
     let base = |c: &mut Proc| {
         c.arg("--controller")
             .arg(&ctl)

@@ -103,7 +103,8 @@ fn scratch(tag: &str) -> PathBuf {
     d
 }
 
-/// `ctl.bin` for `rig`'s services: the constant-drive controller of `u0` volts.
+/// `ctl.bin` for `rig`'s services: the constant-drive controller of `u0` volts (a few
+/// [`CREEP_V`] at most, for runs of more than ~0.3 s).
 fn write_ctl(path: &Path, rig: &str, u0: f64) {
     let mut a = artifact(u0, 0.0);
     a.provenance.rig = rig.to_string();
@@ -200,7 +201,7 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     let rig = RigGuard::new("sigkill");
     let dir = scratch("sigkill");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, &rig.0, CREEP_V);
     let node = node();
     let first = Kill(
         rtd(&ctl, &[])
@@ -258,7 +259,7 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let rig = RigGuard::new("replace");
     let dir = scratch("replace");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, &rig.0, CREEP_V);
     let node = node();
     let run = rtd(&ctl, &["--duration", "1.5"])
         .stdout(Stdio::null())
@@ -269,9 +270,10 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let mut got = Vec::new();
     std::thread::sleep(Duration::from_millis(400));
     receive_all(&sub, &mut got);
-    // Replaced by another valid controller (−2 V), the way an install would (rename) …
+    // Replaced by another valid controller (−2 creep drives), the way an install would
+    // (rename) …
     let other = dir.join("other.bin");
-    write_ctl(&other, &rig.0, -2.0);
+    write_ctl(&other, &rig.0, -2.0 * CREEP_V);
     std::fs::rename(&other, &ctl).unwrap();
     std::thread::sleep(Duration::from_millis(300));
     receive_all(&sub, &mut got);
@@ -289,7 +291,7 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
         .collect();
     assert!(running.len() > 500, "{} running samples", running.len());
     assert!(
-        running.iter().all(|&u| u == 1.0),
+        running.iter().all(|&u| u == CREEP_V),
         "the controller changed while running"
     );
     let last = got.last().unwrap();

@@ -78,9 +78,10 @@ fn a_sensor_stuck_at_a_constant_faults_after_the_configured_samples() {
         "{reason}"
     );
     assert_ends_safe(&log);
-    // The same rig with its sensor noise never trips the check over the same run.
+    // The same rig with its sensor noise never trips the check over the same run (a controller
+    // that holds the arm: a constant drive would trip the following-error guard meanwhile).
     let (r, _) = rec();
-    let (s, _) = run(&artifact(2.0, 0.0), r, &{
+    let (s, _) = run(&artifact(0.5, 2.0), r, &{
         let mut o = fast(1500);
         o.stuck_samples = 50;
         o
@@ -141,8 +142,10 @@ fn a_noise_burst_within_the_plausible_range_is_ridden_through_with_bounded_outpu
 #[test]
 fn a_joint_driven_to_its_limit_faults_at_the_limit() {
     let (r, log) = rec();
-    // A constant 3 V on the tacho loop drives the joint at ~2.5 rad/s towards +π.
-    let (s, tel) = run(&artifact(3.0, 0.0), r, &fast(5000));
+    // A constant 3 V on the tacho loop drives the joint at ~1.7 rad/s towards +π. Without the
+    // following-error guard, which trips first (guards.rs), the joint limit is the last line.
+    let a = artifact(3.0, 0.0);
+    let (s, tel) = run_law(&a, law_unguarded(&a), r, &fast(5000));
     assert_eq!(
         (s.outcome.final_state, s.outcome.fault),
         (State::Fault, fault::JOINT_OUT_OF_RANGE)
