@@ -123,7 +123,7 @@ fn invalid_commands_are_rejected_with_events_and_never_forwarded() {
     );
     assert!(reason(3).contains("not finite"), "{}", reason(3));
     assert!(
-        reason(4).contains("joint 1: 2.5 rad outside [-2, 2]"),
+        reason(4).contains("joint 1: 2.5 rad outside shaped range [-2, 2]"),
         "{}",
         reason(4)
     );

@@ -74,9 +74,10 @@ fn specs_parse_in_their_context() {
 fn the_command_fixture_accepts_in_range_commands_only() {
     let a = command::artifact();
     let l = CommandLimits::from_artifact(&a);
-    let ok = Command::new(CommandKind::Reference, 1, [1.5, -2.0, 0.0, 0.0]);
+    // The joint ranges ±1.5 and ±2 rad less the guards' 10 % margins (0.3, 0.4 rad).
+    let ok = Command::new(CommandKind::Reference, 1, [1.2, -1.6, 0.0, 0.0]);
     assert_eq!(validate(&ok, &l), Ok(CommandKind::Reference));
-    let far = Command::new(CommandKind::Reference, 2, [1.6, 0.0, 0.0, 0.0]);
+    let far = Command::new(CommandKind::Reference, 2, [1.3, 0.0, 0.0, 0.0]);
     assert!(validate(&far, &l).is_err());
     let p = Command::new(CommandKind::PayloadOverride, 3, [0.5, 0.0, 0.0, 0.0]);
     assert_eq!(validate(&p, &l), Ok(CommandKind::PayloadOverride));

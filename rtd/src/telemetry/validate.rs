@@ -99,10 +99,10 @@ impl fmt::Display for Rejection {
                 min,
                 max,
             } => {
+                // The shaped range: the joint range less the guards' reference margin.
                 write!(
                     f,
-                    "reference joint {joint}: {value} rad outside [{min}, {max}] (the joint \
-                     range less its margin)"
+                    "reference joint {joint}: {value} rad outside shaped range [{min}, {max}]"
                 )
             }
             Rejection::PayloadRange { value, min, max } => {

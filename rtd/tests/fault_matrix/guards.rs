@@ -221,7 +221,7 @@ fn a_reference_command_beyond_the_shaped_range_is_rejected_with_the_range() {
         .to_string();
     assert_eq!(
         why,
-        "reference joint 0: 2.5 rad outside [-2, 2] (the joint range less its margin)"
+        "reference joint 0: 2.5 rad outside shaped range [-2, 2]"
     );
     let inside = Command::new(CommandKind::Reference, 2, [2.0, 0.0, 0.0, 0.0]);
     assert!(rtd::telemetry::validate(&inside, &limits).is_ok());
