@@ -1,5 +1,5 @@
 //! Reference signals for the joints, their spec grammar, and the shaper that enforces the
-//! artifact's joint range and rate limit.
+//! artifact's joint range (less the guards' margin, [`crate::guard`]) and rate limit.
 //!
 //! # Spec grammar
 //!
@@ -20,7 +20,8 @@
 //!                                          rate limit, AMAX to none (or the context's)
 //! ```
 //!
-//! Angles are absolute (rad). Each segment starts from the value the previous one has at its
+//! Angles are absolute (rad); the shaper clamps them to the joint range less a margin (10 % of
+//! the span by default: ±2.0 rad on a ±2.5 rad joint), so `step:2.49` moves to 2.0 rad. Each segment starts from the value the previous one has at its
 //! start time; the first from the context's initial position (default 0). Before the first T0
 //! the joint holds its initial position. Numbers must be finite with |x| ≤ 1e6.
 //!
