@@ -16,7 +16,9 @@ use std::time::Duration;
 /// A 1 ms real-time in-process run until `sig` arrives 300 cycles in (SCHED_FIFO 10 where
 /// this process may: the loop sleeps every period).
 fn signal_mid_motion(sig: libc::c_int) {
-    let a = artifact(2.0, 0.0);
+    // 1 V: the held reference's following-error bound (0.5 rad at 0.54 rad/s) leaves ~0.9 s
+    // for the signal to arrive.
+    let a = artifact(1.0, 0.0);
     let (r, log) = rec();
     let opts = RtOptions {
         duration: None,
@@ -64,13 +66,13 @@ fn signal_mid_motion(sig: libc::c_int) {
         "{states:?}"
     );
     assert!(tel.events_of(EventKind::Fault).is_empty());
-    // In motion when the signal came: the last controller output was the 2 V drive.
+    // In motion when the signal came: the last controller output was the 1 V drive.
     let ops = log.lock().unwrap().clone();
     let last_write = ops.iter().rev().find_map(|o| match o {
         crate::loop_common::Op::Write(u) => Some(u[0]),
         _ => None,
     });
-    assert_eq!(last_write, Some(2.0));
+    assert_eq!(last_write, Some(1.0));
     assert_ends_safe(&log);
     assert_final_sample(&tel, State::Safe);
     let samples = tel.samples.lock().unwrap();
@@ -308,7 +310,7 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
 }
 
 /// SIGTERM mid-motion through the libcomedi test double hosting the simulated rig: the DAC
-/// codes the double recorded end with the 0 V code, after a 2 V drive.
+/// codes the double recorded end with the 0 V code, after a 1 V drive.
 #[cfg(feature = "comedi")]
 #[test]
 fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
@@ -320,7 +322,9 @@ fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
         rig = rig_file().display()
     );
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 2.0);
+    // 1 V: the held reference's following-error bound (0.5 rad at 0.54 rad/s) leaves ~0.9 s
+    // for the 300 cycles to be seen and the signal sent.
+    write_ctl(&ctl, &rig.0, 1.0);
     let mut child = Kill(
         rtd_on(&ctl, true, &[])
             .envs(double_env(&dir, &board))
@@ -354,14 +358,14 @@ fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
         .unwrap();
     assert!(status.success(), "{err}");
     assert!(err.contains("rtd: safe after"), "{err}");
-    // u1 is AO 1/0, ±10 V over 16 bits: 0 V is code 32768, the 2 V drive 39321.
+    // u1 is AO 1/0, ±10 V over 16 bits: 0 V is code 32768, the 1 V drive 36045.
     let u1: Vec<(u64, i64)> = dac_writes(&record(&dir.join("record.json")))
         .into_iter()
         .filter(|w| (w.0, w.1) == (1, 0))
         .map(|w| (w.2, w.3))
         .collect();
     let last_drive = u1.iter().rposition(|w| w.0 != 32768).expect("a drive");
-    assert!(u1[last_drive].0 > 39000, "{:?}", u1[last_drive]);
+    assert!(u1[last_drive].0 > 36000, "{:?}", u1[last_drive]);
     let after = &u1[last_drive + 1..];
     assert!(
         !after.is_empty() && after.iter().all(|w| w.0 == 32768 && w.1 > 0),
