@@ -303,6 +303,7 @@ impl Cli {
                     max_consecutive: self.overrun_consecutive,
                     max_per_second: self.overrun_per_second,
                 },
+                guards: None,
             },
         })
     }

@@ -223,6 +223,8 @@ pub fn simulate<S: RowSink>(
         sim.set_initial(&x);
     }
     let mut runner = Runner::new(art, reference)?;
+    // The rig's guards, as rtd runs them (its [safety] bounds, the default rule for the rest).
+    runner.set_guards(&ctl::GuardLimits::for_rig(art, &rig.envelope()))?;
     runner.controller_mut().set_anti_windup(spec.anti_windup);
     if let Some(m) = spec.controller_payload {
         runner

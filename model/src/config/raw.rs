@@ -80,7 +80,7 @@ pub struct RawSafety {
     pub u_max: Option<PerJoint>,
     pub rate_max: Option<PerJoint>,
     pub accel_max: Option<PerJoint>,
-    pub reference_margin: Option<f64>,
+    pub reference_margin: Option<PerJoint>,
     pub following_error: Option<PerJoint>,
     pub following_time: Option<f64>,
     pub divergence_time: Option<f64>,

@@ -10,24 +10,24 @@
 //! u_max = 10.0             # V: |u| ≤ u_max, inside the DAC range (default: the DAC range)
 //! rate_max = 2.0           # rad/s: largest reference rate, one number or one per joint
 //! accel_max = 20.0         # rad/s²: largest reference acceleration
-//! reference_margin = 0.1   # rad: references stay this far inside the joint range
-//! following_error = 0.5    # rad: |reference − joint angle| bound, one number or per joint
-//! following_time = 0.1     # s the following error may stay above its bound
+//! reference_margin = 0.5   # rad: references stay this far inside the joint range
+//! following_error = 1.0    # rad: |reference − joint angle| bound, one number or per joint
+//! following_time = 0.02    # s the following error may stay above its bound
 //! divergence_time = 0.05   # s of saturated output with a growing error that trip the guard
 //! ```
+//!
+//! The four guard keys are optional: without them the daemon's guards use `ctl::GuardLimits`'s
+//! rule (10 % of the joint span, min(0.5 s · rate_max, 20 % of the span), 20 ms, 50 ms).
 
 use super::raw::{PerJoint, RawSafety};
 use super::{Joint, Rig};
 use crate::ModelError;
 use std::path::Path;
 
-/// Defaults of the `[safety]` keys (see the module documentation).
+/// Defaults of the `[safety]` limit keys; the guard keys default to `ctl::GuardLimits`'s rule,
+/// which derives them from the controller's joint range, rate limit and period.
 pub const DEFAULT_RATE_MAX: f64 = 2.0;
 pub const DEFAULT_ACCEL_MAX: f64 = 20.0;
-pub const DEFAULT_REFERENCE_MARGIN: f64 = 0.1;
-pub const DEFAULT_FOLLOWING_ERROR: f64 = 0.5;
-pub const DEFAULT_FOLLOWING_TIME: f64 = 0.1;
-pub const DEFAULT_DIVERGENCE_TIME: f64 = 0.05;
 
 /// The validated `[safety]` section; vectors have one entry per joint.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +36,11 @@ pub struct Safety {
     pub u_max: Vec<f64>,
     pub rate_max: Vec<f64>,
     pub accel_max: Vec<f64>,
-    pub reference_margin: f64,
-    pub following_error: Vec<f64>,
-    pub following_time: f64,
-    pub divergence_time: f64,
+    /// The guards' rig-owned bounds (None: `ctl::GuardLimits`'s default rule).
+    pub reference_margin: Option<Vec<f64>>,
+    pub following_error: Option<Vec<f64>>,
+    pub following_time: Option<f64>,
+    pub divergence_time: Option<f64>,
 }
 
 /// Everything the daemon enforces, whatever the controller says. Vectors run over inputs
@@ -52,8 +53,8 @@ pub struct Envelope {
     /// Fault limits of the joint angles, rad (`joints[].range`).
     pub joint_min: Vec<f64>,
     pub joint_max: Vec<f64>,
-    /// References are kept this far inside the fault limits, rad.
-    pub reference_margin: f64,
+    /// References are kept this far inside the fault limits, rad (None: the guards' default).
+    pub reference_margin: Option<Vec<f64>>,
     pub rate_max: Vec<f64>,
     pub accel_max: Vec<f64>,
     /// What each sensor can measure: its ADC range over its gain, in the measurement's unit.
@@ -61,9 +62,9 @@ pub struct Envelope {
     pub y_max: Vec<f64>,
     /// Payloads the rig is built for, kg: [0, payload_max].
     pub payload_max: f64,
-    pub following_error: Vec<f64>,
-    pub following_time: f64,
-    pub divergence_time: f64,
+    pub following_error: Option<Vec<f64>>,
+    pub following_time: Option<f64>,
+    pub divergence_time: Option<f64>,
 }
 
 impl Rig {
@@ -82,7 +83,7 @@ impl Rig {
                 .collect(),
             joint_min: self.joints.iter().map(|j| j.range[0]).collect(),
             joint_max: self.joints.iter().map(|j| j.range[1]).collect(),
-            reference_margin: self.safety.reference_margin,
+            reference_margin: self.safety.reference_margin.clone(),
             rate_max: self.safety.rate_max.clone(),
             accel_max: self.safety.accel_max.clone(),
             y_min,
@@ -127,6 +128,24 @@ fn per_joint(
     Ok(values)
 }
 
+fn optional_per_joint(
+    v: &Option<PerJoint>,
+    n: usize,
+    file: &Path,
+    field: &str,
+) -> Result<Option<Vec<f64>>, ModelError> {
+    v.as_ref()
+        .map(|_| per_joint(v, 0.0, n, file, field))
+        .transpose()
+}
+
+fn optional_positive(file: &Path, field: &str, x: Option<f64>) -> Result<Option<f64>, ModelError> {
+    if let Some(x) = x {
+        positive(file, field, x)?;
+    }
+    Ok(x)
+}
+
 fn positive(file: &Path, field: &str, x: f64) -> Result<(), ModelError> {
     if x.is_finite() && x > 0.0 {
         Ok(())
@@ -157,15 +176,17 @@ pub(super) fn build(
         .map(|j| j.dac.range[0].abs().max(j.dac.range[1].abs()))
         .fold(0.0, f64::max);
     let u_max = per_joint(&r.u_max, dac_max, n, file, "safety.u_max")?;
-    let margin = r.reference_margin.unwrap_or(DEFAULT_REFERENCE_MARGIN);
-    positive(file, "safety.reference_margin", margin)?;
+    let margin = optional_per_joint(&r.reference_margin, n, file, "safety.reference_margin")?;
     for (k, j) in joints.iter().enumerate() {
         // The reference range [lo + margin, hi − margin] must still hold the start position 0.
-        if margin >= -j.range[0] || margin >= j.range[1] {
+        let Some(m) = margin.as_ref().map(|m| m[k]) else {
+            break;
+        };
+        if m >= -j.range[0] || m >= j.range[1] {
             return Err(ModelError::field(
                 file,
-                "safety.reference_margin",
-                margin,
+                &format!("safety.reference_margin[{k}]"),
+                m,
                 &format!(
                     "a margin that leaves 0 rad inside joint {} range [{}, {}]",
                     k + 1,
@@ -175,23 +196,13 @@ pub(super) fn build(
             ));
         }
     }
-    let following_time = r.following_time.unwrap_or(DEFAULT_FOLLOWING_TIME);
-    positive(file, "safety.following_time", following_time)?;
-    let divergence_time = r.divergence_time.unwrap_or(DEFAULT_DIVERGENCE_TIME);
-    positive(file, "safety.divergence_time", divergence_time)?;
     Ok(Safety {
         u_max,
         rate_max: per_joint(&r.rate_max, DEFAULT_RATE_MAX, n, file, "safety.rate_max")?,
         accel_max: per_joint(&r.accel_max, DEFAULT_ACCEL_MAX, n, file, "safety.accel_max")?,
         reference_margin: margin,
-        following_error: per_joint(
-            &r.following_error,
-            DEFAULT_FOLLOWING_ERROR,
-            n,
-            file,
-            "safety.following_error",
-        )?,
-        following_time,
-        divergence_time,
+        following_error: optional_per_joint(&r.following_error, n, file, "safety.following_error")?,
+        following_time: optional_positive(file, "safety.following_time", r.following_time)?,
+        divergence_time: optional_positive(file, "safety.divergence_time", r.divergence_time)?,
     })
 }

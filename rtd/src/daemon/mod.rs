@@ -98,6 +98,9 @@ pub struct RtOptions {
     pub overrun: crate::looping::OverrunPolicy,
     /// Fault on a measurement frozen bit-identical for this many samples (0: off).
     pub stuck_samples: u32,
+    /// The runtime guards the law runs with, which also bound the reference commands (None:
+    /// `ctl::GuardLimits::defaults_for` the artifact; `rtd` sets the rig's).
+    pub guards: Option<ctl::GuardLimits>,
 }
 
 impl Default for RtOptions {
@@ -115,6 +118,7 @@ impl Default for RtOptions {
             subscriber_timeout: std::time::Duration::from_secs(10),
             overrun: crate::looping::OverrunPolicy::default(),
             stuck_samples: 0,
+            guards: None,
         }
     }
 }
@@ -136,6 +140,12 @@ pub enum DaemonError {
     Rig {
         path: PathBuf,
         source: Box<model::ModelError>,
+    },
+    /// The rig's `[safety]` guard bounds do not fit the controller's joints.
+    #[error("rig {path}: [safety] does not fit the controller: {source}")]
+    Guards {
+        path: PathBuf,
+        source: Box<ctl::CtlError>,
     },
     #[error("comedi {dev}: {what}")]
     Comedi { dev: PathBuf, what: String },
@@ -198,17 +208,24 @@ pub struct RunSummary {
 pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let mut steps = Vec::new();
     // 1. The controller, before anything touches an actuator.
-    let (art, verified, rig_name) = trust::load_verified(opts)?;
+    let (art, verified, rig) = trust::load_verified(opts)?;
     let ctx = ctl::ReferenceContext::from_artifact(&art);
     let reference =
         ctl::Reference::parse(&opts.reference, &ctx).map_err(|source| DaemonError::Reference {
             spec: opts.reference.clone(),
             source: Box::new(source),
         })?;
-    let law = CtlLaw::new(&art, reference).map_err(|source| DaemonError::Controller {
+    let mut law = CtlLaw::new(&art, reference).map_err(|source| DaemonError::Controller {
         path: opts.controller.clone(),
         source: Box::new(source),
     })?;
+    // The guards from the rig's envelope, not from the controller being right.
+    let guards = ctl::GuardLimits::for_rig(&art, &rig.envelope());
+    law.set_guards(&guards)
+        .map_err(|source| DaemonError::Guards {
+            path: rig.file.clone(),
+            source: Box::new(source),
+        })?;
     check_artifact(&art)?;
     steps.push(StepReport::ok(
         Step::LoadController,
@@ -229,12 +246,13 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     ));
     log_step(steps.last().unwrap());
     let mut rt_opts = opts.rt.clone();
+    rt_opts.guards = Some(guards);
     if rt_opts.telemetry_rig.as_deref() == Some("") {
         rt_opts.telemetry_rig = Some(art.provenance.rig.clone());
     }
     // Between 1 and 2: one owner per rig and device; a latched rig stays held.
     // Keyed by the rig file's name: with --foreign-controller the artifact names another rig.
-    let guard = guard::begin(opts, &rig_name)?;
+    let guard = guard::begin(opts, &rig.name)?;
     let result = open_and_run(opts, &art, law, steps, &rt_opts);
     guard.end(&result);
     result

@@ -287,7 +287,11 @@ where
             (None, Port::Custom(p))
         }
         (None, Some(rig)) => {
-            let mut tc = TelemetryConfig::new(rig.clone(), CommandLimits::from_artifact(art));
+            let limits = match &opts.guards {
+                Some(g) => CommandLimits::new(art, g),
+                None => CommandLimits::from_artifact(art),
+            };
+            let mut tc = TelemetryConfig::new(rig.clone(), limits);
             tc.csv_header = Some(ctl::run::RunSchema::from_artifact(art).header());
             let (t, rt_port) = telemetry::start(&tc).map_err(|e| abort(&th, e.into()))?;
             let c = t.cleanup_report();

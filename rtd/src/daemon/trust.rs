@@ -4,10 +4,10 @@
 
 use super::{DaemonError, DaemonOptions, Plant};
 
-/// The artifact, verified, and the rig's name; an operator override is logged here.
+/// The artifact, verified, and the rig; an operator override is logged here.
 pub fn load_verified(
     opts: &DaemonOptions,
-) -> Result<(ctl::Artifact, ctl::verify::Verified, String), DaemonError> {
+) -> Result<(ctl::Artifact, ctl::verify::Verified, model::Rig), DaemonError> {
     let controller_err = |source: ctl::CtlError| DaemonError::Controller {
         path: opts.controller.clone(),
         source: Box::new(source),
@@ -28,5 +28,5 @@ pub fn load_verified(
     for note in &verified.notes {
         tracing::warn!("{}: {note}", opts.controller.display());
     }
-    Ok((art, verified, rig.name))
+    Ok((art, verified, rig))
 }

@@ -139,7 +139,7 @@ fn a_sigkilled_run_leaves_the_next_start_held() {
     let dir = scratch("latch-kill");
     let rig = RIG_NAME;
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, 1.0);
+    write_ctl(&ctl, CREEP_V);
     let first = Watched::spawn(rtd(&ctl, &["--duration", "30", "--no-telemetry"]));
     first.wait_armed();
     let pid = first.pid();
@@ -178,7 +178,7 @@ fn a_stopped_run_does_not_latch() {
     let dir = scratch("latch-term");
     let rig = RIG_NAME;
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, 1.0);
+    write_ctl(&ctl, CREEP_V);
     let first = Watched::spawn(rtd(&ctl, &["--duration", "30", "--no-telemetry"]));
     first.wait_armed();
     let mut first = first;

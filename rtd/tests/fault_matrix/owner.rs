@@ -4,7 +4,7 @@
 //! lock goes with the holder, even when it is killed. (The same device under another rig
 //! name: `comedi_rtd`.)
 
-use crate::common::RIG_NAME;
+use crate::common::{CREEP_V, RIG_NAME};
 use crate::latch::Watched;
 use crate::process::{lock_dir, reset, rtd, scratch, write_ctl};
 
@@ -13,12 +13,12 @@ fn a_second_rtd_on_the_same_rig_is_refused_before_opening_the_backend() {
     let dir = scratch("owner-rig");
     let rig = RIG_NAME;
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, 1.0);
+    write_ctl(&ctl, CREEP_V);
     let first = Watched::spawn(rtd(&ctl, &["--duration", "30", "--no-telemetry"]));
     first.wait_armed();
     // Another controller file of the same rig, the same lock directory.
     let other = dir.join("other.bin");
-    write_ctl(&other, -1.0);
+    write_ctl(&other, -CREEP_V);
     let out = rtd(&other, &["--fast", "--duration", "0.2", "--no-telemetry"])
         .output()
         .unwrap();
