@@ -101,7 +101,15 @@ impl GuardLimits {
     pub fn for_rig(a: &Artifact, env: &model::config::Envelope) -> GuardLimits {
         let mut g = GuardLimits::defaults_for(a);
         if let Some(m) = &env.reference_margin {
-            g.reference_margin = m.clone();
+            // The references stay inside both the rig's range less its margin and the
+            // controller's (possibly narrower) range less the default one: the margin from
+            // the controller's limits that gives the intersection.
+            let l = &a.limits;
+            for (j, margin) in g.reference_margin.iter_mut().enumerate() {
+                let lo = (env.joint_min[j] + m[j]).max(l.joint_min[j] + *margin);
+                let hi = (env.joint_max[j] - m[j]).min(l.joint_max[j] - *margin);
+                *margin = (lo - l.joint_min[j]).max(l.joint_max[j] - hi);
+            }
         }
         if let Some(f) = &env.following_error {
             g.following_error_max = f.clone();
