@@ -254,7 +254,8 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
     }
     let summary = daemon::run(&opts)?;
     let o = &summary.outcome;
-    eprintln!(
+    // Through the log queue: a stalled stderr must not keep the daemon from exiting.
+    crate::logging::print_line(&format!(
         "rtd: {} after {} cycles ({}), {} overruns; latency p99 {} ns, compute p99 {} ns{}",
         o.final_state.name(),
         o.cycles,
@@ -267,7 +268,7 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
         } else {
             String::new()
         }
-    );
+    ));
     Ok(if o.final_state == State::Safe { 0 } else { 2 })
 }
 

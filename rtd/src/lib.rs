@@ -7,11 +7,13 @@
 //! - [`rt`]: the real-time set-up helpers and `rtd check`; [`supervisor`]: sd_notify,
 //!   watchdog, stall detection; [`signals`]: SIGINT/SIGTERM;
 //! - [`io`]: the backends (simulated rig, Comedi); [`telemetry`]: iceoryx2 and `rtd-log`, which
-//!   writes the run CSV of [`ctl::run`].
+//!   writes the run CSV of [`ctl::run`]; [`logging`]: the non-blocking, rate-limited log of
+//!   both binaries.
 
 pub mod cli;
 pub mod daemon;
 pub mod io;
+pub mod logging;
 pub mod looping;
 pub mod rt;
 pub mod signals;

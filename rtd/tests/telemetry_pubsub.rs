@@ -130,11 +130,16 @@ fn a_full_ring_refuses_and_counts_without_blocking() {
         t0.elapsed() < Duration::from_millis(50),
         "pushing never waits"
     );
-    assert!((8..100).contains(&accepted), "{accepted} accepted");
+    // 8 slots, one of them kept for the final sample.
+    assert!((7..100).contains(&accepted), "{accepted} accepted");
     assert_eq!(rt.dropped_samples(), 100 - accepted as u64);
+    // The run's final sample (state safe) still gets through a ring the run filled.
+    let mut last = sample(100);
+    last.state = telemetry::LoopState::Safe as u8;
+    assert!(rt.push_sample(&last), "the final sample is never dropped");
     let stats = thread.shutdown().unwrap();
     assert_eq!(stats.samples_dropped_in_ring, 100 - accepted as u64);
-    assert_eq!(stats.samples_published, accepted as u64);
+    assert_eq!(stats.samples_published, accepted as u64 + 1);
 }
 
 /// `--wait-for-subscribers`: the wait times out without a subscriber, ends when one connects

@@ -1,21 +1,20 @@
 //! `rtd`: parse, run, map the error to an exit code (see `rtd --help`).
 
 use clap::Parser;
+use std::time::Duration;
 
 fn main() {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .init();
+    // Non-blocking: a stalled stderr must never hold up the telemetry publisher (docs/telemetry.md).
+    let log = rtd::logging::init(rtd::logging::Options::new("rtd", "info"));
     let cli = rtd::cli::Cli::parse();
-    match rtd::cli::run(&cli) {
-        Ok(code) => std::process::exit(code),
+    let code = match rtd::cli::run(&cli) {
+        Ok(code) => code,
         Err(e) => {
-            eprintln!("rtd: {e}");
-            std::process::exit(1);
+            rtd::logging::print_line(&format!("rtd: {e}"));
+            1
         }
-    }
+    };
+    // Bounded: what stderr has not taken by then is lost (and was counted).
+    log.finish(Duration::from_millis(500));
+    std::process::exit(code);
 }

@@ -90,14 +90,11 @@ fn run(args: Args) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
-        .with_writer(std::io::stderr)
-        .try_init();
-    // iceoryx2's own log (IOX2_LOG_LEVEL overrides): only errors by default.
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    // Non-blocking and rate-limited; iceoryx2's own log (IOX2_LOG_LEVEL) only errors by default.
+    let _log = rtd::logging::init(rtd::logging::Options {
+        iceoryx2_level: iceoryx2::prelude::LogLevel::Error,
+        ..rtd::logging::Options::new("rtd-log", "warn")
+    });
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -159,18 +159,42 @@ pub struct RtTelemetry {
     commands: ring::Consumer<Command>,
 }
 
+/// Ring slots kept free for the loop's final sample: a publisher thread that fell behind
+/// loses samples of the run, never the one that shows the end state (a subscriber counting
+/// gaps would not see a lost last sample).
+const FINAL_SAMPLE_RESERVE: usize = 1;
+/// Event ring slots kept for the end of a run: its fault event and its last state changes.
+const FINAL_EVENT_RESERVE: usize = 4;
+
+/// Whether a loop state ends the run (only the final sample carries one).
+#[inline]
+fn terminal(state: u32) -> bool {
+    state == LoopState::Safe as u32 || state == LoopState::Fault as u32
+}
+
 impl RtTelemetry {
     /// Queues a copy of `s` for publication; `false` (counted as dropped) when the ring is full
-    /// because the publisher thread fell behind. Subscribers see the gap from `s.seq`.
+    /// because the publisher thread fell behind. Subscribers see the gap from `s.seq`. The
+    /// final sample (state safe or fault) has a slot of its own and is never dropped.
     #[inline]
     pub fn push_sample(&mut self, s: &Sample) -> bool {
-        self.samples.push(s)
+        let reserve = if terminal(s.state as u32) {
+            0
+        } else {
+            FINAL_SAMPLE_RESERVE
+        };
+        self.samples.push_leaving(s, reserve)
     }
 
-    /// Queues an event; `false` (counted) when its ring is full.
+    /// Queues an event; `false` (counted) when its ring is full. Faults and the changes to
+    /// stopping, safe or fault have slots of their own.
     #[inline]
     pub fn push_event(&mut self, e: Event) -> bool {
-        self.events.push(&e)
+        let ending = e.kind == EventKind::Fault as u32
+            || (e.kind == EventKind::StateChanged as u32
+                && (terminal(e.state) || e.state == LoopState::Stopping as u32));
+        let reserve = if ending { 0 } else { FINAL_EVENT_RESERVE };
+        self.events.push_leaving(&e, reserve)
     }
 
     /// The next validated command, if any.

@@ -340,18 +340,26 @@ impl Worker {
     fn publish_event(&mut self, p: &Ports, e: Event) {
         let kind = EventKind::from_code(e.kind);
         let reason = e.reason_str();
+        let rig = &self.cfg.rig;
+        // One call site per kind: each has its own rate limit (crate::logging::limit), so a
+        // flood of command answers never hides a fault or an overrun.
         match kind {
-            Some(
-                EventKind::Fault
-                | EventKind::CommandRejected
-                | EventKind::CommandDropped
-                | EventKind::Overrun,
-            ) => {
-                tracing::warn!(rig = %self.cfg.rig, kind = ?kind, seq = e.seq, fault = e.fault, command = e.command_id, "{reason}")
+            Some(EventKind::Fault) => {
+                tracing::warn!(%rig, ?kind, seq = e.seq, fault = e.fault, "{reason}")
             }
-            _ => {
-                tracing::info!(rig = %self.cfg.rig, kind = ?kind, seq = e.seq, state = e.state, "{reason}")
+            Some(EventKind::Overrun) => {
+                tracing::warn!(%rig, ?kind, seq = e.seq, fault = e.fault, "{reason}")
             }
+            Some(EventKind::CommandRejected) => {
+                tracing::warn!(%rig, ?kind, seq = e.seq, command = e.command_id, "{reason}")
+            }
+            Some(EventKind::CommandDropped) => {
+                tracing::warn!(%rig, ?kind, seq = e.seq, command = e.command_id, "{reason}")
+            }
+            Some(EventKind::CommandAccepted) => {
+                tracing::info!(%rig, ?kind, seq = e.seq, command = e.command_id, "{reason}")
+            }
+            _ => tracing::info!(%rig, ?kind, seq = e.seq, state = e.state, "{reason}"),
         }
         if p.events.send_copy(e).is_ok() {
             self.stats.events_published += 1;

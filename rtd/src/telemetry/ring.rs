@@ -83,7 +83,14 @@ impl<T: Copy + Send> Producer<T> {
     /// Never blocks, allocates or calls the kernel.
     #[inline]
     pub fn push(&mut self, value: &T) -> bool {
-        let cap = self.shared.mask + 1;
+        self.push_leaving(value, 0)
+    }
+
+    /// As [`Producer::push`], but refuses while fewer than `reserve + 1` slots are free, so
+    /// that `reserve` slots stay for what must get through (the loop's final sample).
+    #[inline]
+    pub fn push_leaving(&mut self, value: &T, reserve: usize) -> bool {
+        let cap = (self.shared.mask + 1).saturating_sub(reserve);
         if self.head.wrapping_sub(self.cached_tail) >= cap {
             self.cached_tail = self.shared.tail.0.load(Ordering::Acquire);
             if self.head.wrapping_sub(self.cached_tail) >= cap {
@@ -169,5 +176,21 @@ mod tests {
         assert_eq!(c.pop(), None);
         assert!(p.push(&100), "a drained ring accepts again");
         assert_eq!(c.pop(), Some(100));
+    }
+
+    #[test]
+    fn reserved_slots_are_left_for_plain_pushes() {
+        let (mut p, mut c) = channel::<u32>(4);
+        for i in 0..3 {
+            assert!(p.push_leaving(&i, 1));
+        }
+        assert!(!p.push_leaving(&3, 1), "the last slot is reserved");
+        assert!(p.push(&7), "a plain push takes the reserved slot");
+        assert!(!p.push(&8));
+        assert_eq!(p.dropped(), 2);
+        assert_eq!(
+            (0..4).map(|_| c.pop().unwrap()).collect::<Vec<_>>(),
+            [0, 1, 2, 7]
+        );
     }
 }

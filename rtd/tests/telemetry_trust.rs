@@ -1,0 +1,297 @@
+//! Issue 14, items 6 and 8, against the `rtd` and `rtd-log` binaries: logging never blocks
+//! (a stalled stderr loses no telemetry sample, a command flood writes a bounded number of
+//! lines), and telemetry stays available (a same-uid process hogging every slot it can locks
+//! out neither the logger nor the stop; a root directory anyone may write is refused).
+
+mod telemetry_common;
+
+use iceoryx2::prelude::*;
+use rtd::telemetry::{Command, services};
+use std::io::{Read, Write};
+use std::os::fd::OwnedFd;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command as Proc, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+use telemetry_common::{RigGuard, wait_until};
+
+/// The 1DOF rig's file: 4 measurements, 1 output.
+fn rig_file() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/rig1dof-horizontal.toml")
+}
+
+/// A scratch directory for one test's files.
+fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("telemetry-trust-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `ctl.bin` for `rig`'s services: a controller holding 0 V (u = −k·(x̂₀ + x̂₁), k = 0).
+fn write_ctl(path: &Path, rig: &str) {
+    let b = ctl::testing::ArtifactBuilder::new(4, 1, 4, 1)
+        .ts(1e-3)
+        .integral(false)
+        .point(|_, p| {
+            p.u0 = vec![0.0];
+            p.k_c = ctl::Mat::from_rows(&[&[0.0, 0.0, 0.0, 0.0]]);
+            p.k_est = ctl::Mat::scaled_identity(4, 0.5);
+        });
+    let mut l = b.default_limits();
+    l.y_min = vec![-1e4; 4];
+    l.y_max = vec![1e4; 4];
+    let mut a = b.limits(l).build();
+    a.provenance.rig = rig.to_string();
+    ctl::save(path, &a).unwrap();
+}
+
+/// `rtd --sim` at the controller's 1 kHz in real time (not `--fast`), as the other process
+/// tests run it.
+fn rtd(ctl: &Path, extra: &[&str]) -> Proc {
+    let mut c = Proc::new(env!("CARGO_BIN_EXE_rtd"));
+    c.arg("--controller")
+        .arg(ctl)
+        .arg("--sim")
+        .arg(rig_file())
+        .args([
+            "--allow-non-rt",
+            "--overrun-consecutive",
+            "0",
+            "--overrun-per-second",
+            "0",
+        ])
+        .args(extra)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null());
+    // SAFETY: geteuid has no preconditions.
+    if unsafe { libc::geteuid() } == 0 {
+        c.arg("--allow-root");
+    }
+    c
+}
+
+/// `rtd-log` for `rig` until the daemon exits, its summary to `json`.
+fn rtd_log(rig: &str, dir: &Path) -> Proc {
+    let mut c = Proc::new(env!("CARGO_BIN_EXE_rtd-log"));
+    c.args(["--rig", rig, "--until-daemon-exits", "-o"])
+        .arg(dir.join("run.csv"))
+        .arg("--summary-json")
+        .arg(dir.join("summary.json"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// Kills the child on drop (a failed assertion must not leave a daemon running).
+struct Kill(Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Kill {
+    /// Waits up to `timeout` for the exit; `None` if the child is still running then.
+    fn wait_for(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        let until = Instant::now() + timeout;
+        while Instant::now() < until {
+            if let Some(s) = self.0.try_wait().unwrap() {
+                return Some(s);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        None
+    }
+
+    /// Everything on the child's piped stderr (after it has exited).
+    fn stderr(&mut self) -> String {
+        let mut s = String::new();
+        if let Some(mut e) = self.0.stderr.take() {
+            let _ = e.read_to_string(&mut s);
+        }
+        s
+    }
+}
+
+/// A pipe that nobody reads, already full (64 KiB of it): as a journal or a terminal that has
+/// stopped taking output. Returns the read end (keep it open: closed, writes would fail fast
+/// instead of blocking) and the write end for the child's stderr.
+fn stalled_pipe() -> (OwnedFd, OwnedFd) {
+    let (r, w) = nix::unistd::pipe().unwrap();
+    let raw = std::os::fd::AsRawFd::as_raw_fd(&w);
+    // SAFETY: fcntl on a descriptor we own; only the O_NONBLOCK status flag changes.
+    let flags = unsafe { libc::fcntl(raw, libc::F_GETFL) };
+    assert!(flags >= 0);
+    // Non-blocking only while we fill it: the child shares the open file description and must
+    // see a blocking pipe, as stderr is.
+    assert_eq!(
+        unsafe { libc::fcntl(raw, libc::F_SETFL, flags | libc::O_NONBLOCK) },
+        0
+    );
+    let mut f = std::fs::File::from(w.try_clone().unwrap());
+    let mut filled = 0;
+    loop {
+        match f.write(&[b'x'; 4096]) {
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+            Err(e) => panic!("filling the pipe: {e}"),
+        }
+    }
+    assert!(filled >= 4096, "{filled} bytes");
+    // SAFETY: as above.
+    assert_eq!(unsafe { libc::fcntl(raw, libc::F_SETFL, flags) }, 0);
+    (r, w)
+}
+
+fn node() -> Node<ipc::Service> {
+    NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap()
+}
+
+/// The factory of `rig`'s service `leaf`, once the daemon has created it.
+fn open_when_up<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    rig: &str,
+    leaf: &str,
+) -> iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()> {
+    let mut f = None;
+    assert!(
+        wait_until(Duration::from_secs(20), || {
+            f = services::open::<T>(node, rig, leaf).unwrap();
+            f.is_some()
+        }),
+        "rtd never created flexarm/{rig}/{leaf}"
+    );
+    f.unwrap()
+}
+
+/// Sends malformed commands (kind 42) on `rig`'s command service as fast as it can until
+/// `child` exits; returns how many it sent.
+fn flood_until_exit(node: &Node<ipc::Service>, rig: &str, child: &mut Kill) -> u64 {
+    let cmd = open_when_up::<Command>(node, rig, "command");
+    let client = cmd.publisher_builder().create().unwrap();
+    let bad = Command {
+        kind: 42,
+        id: 1,
+        args: [0.0; 4],
+    };
+    let mut sent = 0;
+    let until = Instant::now() + Duration::from_secs(30);
+    while child.0.try_wait().unwrap().is_none() && Instant::now() < until {
+        for _ in 0..64 {
+            if client.send_copy(bad).is_ok() {
+                sent += 1;
+            }
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    sent
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("rtd-log's summary");
+    serde_json::from_str(&text).unwrap()
+}
+
+fn cycles(stats: &Path) -> u64 {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(stats).expect("stats json")).unwrap();
+    v["cycles"].as_u64().expect("cycles")
+}
+
+/// Item 6. rtd's stderr is a full pipe nobody reads while a command flood makes the publisher
+/// thread log all it can: today the first log line blocks (72 % of the samples were lost in
+/// the issue's run, and the daemon never exits); now every sample reaches rtd-log, the final
+/// one included, and rtd exits on time.
+#[test]
+fn a_stalled_stderr_loses_no_telemetry_sample() {
+    let rig = RigGuard::new("stall");
+    let dir = scratch("stall");
+    let ctl = dir.join("ctl.bin");
+    write_ctl(&ctl, &rig.0);
+    let stats = dir.join("stats.json");
+    let (_never_read, stderr) = stalled_pipe();
+    let mut daemon = Kill(
+        rtd(&ctl, &["--duration", "2", "--wait-for-subscribers", "1"])
+            .arg("--stats-json")
+            .arg(&stats)
+            .stderr(Stdio::from(stderr))
+            .spawn()
+            .unwrap(),
+    );
+    let mut logger = Kill(rtd_log(&rig.0, &dir).spawn().unwrap());
+    let node = node();
+    let sent = flood_until_exit(&node, &rig.0, &mut daemon);
+    let status = daemon.wait_for(Duration::from_secs(20));
+    assert!(
+        status.is_some(),
+        "rtd did not exit: blocked writing to its stalled stderr"
+    );
+    assert!(status.unwrap().success(), "rtd: {status:?}");
+    let logged = logger.wait_for(Duration::from_secs(10));
+    let err = logger.stderr();
+    assert!(logged.is_some_and(|s| s.success()), "rtd-log: {err}");
+    assert!(sent > 1000, "only {sent} commands sent");
+    let n = cycles(&stats);
+    let s = summary(&dir);
+    eprintln!("{sent} commands sent; {n} cycles; rtd-log: {s}");
+    assert_eq!(s["lost"], 0, "{s}");
+    assert_eq!(s["first_seq"], 0, "{s}");
+    assert_eq!(
+        s["last_seq"], n,
+        "the final sample (seq {n}) reached rtd-log: {s}"
+    );
+    assert_eq!(s["samples"], n + 1, "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 6. A flood of malformed commands (tens of thousands a second) is answered in full
+/// but logged at most 10 lines a second per kind, with a "… N more like this" summary; today
+/// every rejection is a line (the issue measured 450 000 lines in 9 s).
+#[test]
+fn a_command_flood_writes_a_bounded_number_of_log_lines() {
+    let rig = RigGuard::new("flood");
+    let dir = scratch("flood");
+    let ctl = dir.join("ctl.bin");
+    write_ctl(&ctl, &rig.0);
+    let mut daemon = Kill(
+        rtd(&ctl, &["--duration", "2"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    // Drained as it comes, so that only the rate limit bounds what is written.
+    let mut pipe = daemon.0.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = pipe.read_to_string(&mut s);
+        s
+    });
+    let node = node();
+    let sent = flood_until_exit(&node, &rig.0, &mut daemon);
+    let status = daemon.wait_for(Duration::from_secs(20));
+    let err = reader.join().unwrap();
+    assert!(status.is_some_and(|s| s.success()), "{err}");
+    let rejected: u64 = err
+        .split("commands_rejected: ")
+        .nth(1)
+        .and_then(|t| t.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no publisher stats in:\n{err}"));
+    assert!(
+        rejected > 5000,
+        "{rejected} of {sent} commands answered: not a flood"
+    );
+    let lines = err.lines().count();
+    let rejections = err.matches("unknown command kind 42").count();
+    eprintln!("{sent} commands sent, {rejected} rejected, {lines} log lines");
+    assert!(
+        lines < 150 && rejections <= 10 * 4,
+        "{lines} lines, {rejections} of them rejections, for {rejected} rejected commands:\n{err}"
+    );
+    assert!(err.contains("more like this in the last"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
