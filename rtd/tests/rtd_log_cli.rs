@@ -63,7 +63,8 @@ fn wait_for_subscribers(rig: &str, n: usize) -> bool {
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .unwrap();
-    let f = services::open::<Sample>(&node, rig, "telemetry")
+    // rtd-log subscribes to the logger's own copy of the telemetry.
+    let f = services::open::<Sample>(&node, rig, services::LOG_TELEMETRY)
         .unwrap()
         .unwrap();
     wait_until(Duration::from_secs(4), || {

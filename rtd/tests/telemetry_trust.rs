@@ -295,3 +295,145 @@ fn a_command_flood_writes_a_bounded_number_of_log_lines() {
     assert!(err.contains("more like this in the last"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Item 8a. A process of the daemon's uid takes every slot it can on the public services —
+/// every subscriber of `telemetry`, `events` and `schema`, every publisher of `command` — and
+/// floods valid commands to keep the loop's command queue full. Today that locks out rtd-log
+/// (no subscriber slot left) and the operator's stop (no publisher slot). rtd-log still
+/// records through its own services, and a stop on the stop service ends the run safe.
+#[test]
+fn a_slot_hog_locks_out_neither_the_logger_nor_the_stop() {
+    use rtd::telemetry::{CommandKind, Event, Sample, services::SchemaText};
+    let rig = RigGuard::new("hog");
+    let dir = scratch("hog");
+    let ctl = dir.join("ctl.bin");
+    write_ctl(&ctl, &rig.0);
+    let stats = dir.join("stats.json");
+    let mut daemon = Kill(
+        rtd(&ctl, &[])
+            .arg("--stats-json")
+            .arg(&stats)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut pipe = daemon.0.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = pipe.read_to_string(&mut s);
+        s
+    });
+    let hog = node();
+    let tel = open_when_up::<Sample>(&hog, &rig.0, "telemetry");
+    let ev = open_when_up::<Event>(&hog, &rig.0, "events");
+    let sch = open_when_up::<SchemaText>(&hog, &rig.0, "schema");
+    let cmd = open_when_up::<Command>(&hog, &rig.0, "command");
+    let all = |mut make: Box<dyn FnMut() -> bool>| (0..1000).take_while(|_| make()).count();
+    let mut held_tel = Vec::new();
+    let mut held_ev = Vec::new();
+    let mut held_sch = Vec::new();
+    let mut held_cmd = Vec::new();
+    let n_tel = all(Box::new(|| {
+        tel.subscriber_builder()
+            .create()
+            .map(|s| held_tel.push(s))
+            .is_ok()
+    }));
+    let n_ev = all(Box::new(|| {
+        ev.subscriber_builder()
+            .create()
+            .map(|s| held_ev.push(s))
+            .is_ok()
+    }));
+    let n_sch = all(Box::new(|| {
+        sch.subscriber_builder()
+            .create()
+            .map(|s| held_sch.push(s))
+            .is_ok()
+    }));
+    let n_cmd = all(Box::new(|| {
+        cmd.publisher_builder()
+            .create()
+            .map(|p| held_cmd.push(p))
+            .is_ok()
+    }));
+    let q = services::Qos::default();
+    assert_eq!(
+        (n_tel, n_ev, n_sch, n_cmd),
+        (
+            q.telemetry_subscribers,
+            q.telemetry_subscribers,
+            q.telemetry_subscribers,
+            q.command_publishers
+        ),
+        "the hog holds every public slot"
+    );
+    // Valid commands, as fast as it can: the loop's command queue stays full.
+    let flood = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let flooding = flood.clone();
+    let hog_rig = rig.0.clone();
+    let flooder = std::thread::spawn(move || {
+        let n = node();
+        let c = open_when_up::<Command>(&n, &hog_rig, "command");
+        // Its own node's publisher: the hog's slots are all taken, so it frees one first.
+        let p = loop {
+            if let Ok(p) = c.publisher_builder().create() {
+                break p;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        let hold = Command::new(CommandKind::Reference, 7, [0.0; 4]);
+        let mut sent = 0u64;
+        while flooding.load(std::sync::atomic::Ordering::Relaxed) {
+            for _ in 0..32 {
+                sent += p.send_copy(hold).is_ok() as u64;
+            }
+            std::thread::sleep(Duration::from_micros(100));
+        }
+        sent
+    });
+    drop(held_cmd.pop());
+
+    // rtd-log gets in and records.
+    let mut logger = Kill(rtd_log(&rig.0, &dir).spawn().unwrap());
+    let log_tel = open_when_up::<Sample>(&hog, &rig.0, services::LOG_TELEMETRY);
+    assert!(
+        wait_until(Duration::from_secs(10), || log_tel
+            .dynamic_config()
+            .number_of_subscribers()
+            >= 1),
+        "rtd-log never subscribed"
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        logger.0.try_wait().unwrap().is_none(),
+        "rtd-log gave up: {}",
+        logger.stderr()
+    );
+
+    // The operator's stop, on the stop service.
+    let stop = open_when_up::<Command>(&hog, &rig.0, services::STOP);
+    let op = stop.publisher_builder().create().expect("a stop publisher");
+    op.send_copy(Command::new(CommandKind::Stop, 99, [0.0; 4]))
+        .unwrap();
+    let status = daemon.wait_for(Duration::from_secs(10));
+    flood.store(false, std::sync::atomic::Ordering::Relaxed);
+    let flooded = flooder.join().unwrap();
+    let err = reader.join().unwrap();
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "the stop did not end the run ({status:?}):\n{err}"
+    );
+    assert!(err.contains("(stop command)"), "{err}");
+    assert!(flooded > 1000, "{flooded} commands flooded");
+    let logged = logger.wait_for(Duration::from_secs(10));
+    let lerr = logger.stderr();
+    assert!(logged.is_some_and(|s| s.success()), "rtd-log: {lerr}");
+    let s = summary(&dir);
+    let n = cycles(&stats);
+    assert_eq!(s["lost"], 0, "{s}");
+    assert_eq!(s["last_seq"], n, "rtd-log saw the run to its end: {s}");
+    assert!(s["samples"].as_u64().unwrap() > 200, "{s}");
+    drop((held_tel, held_ev, held_sch, held_cmd));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -159,14 +159,14 @@ pub fn rigs_with_telemetry() -> Result<Vec<String>, TelemetryError> {
         let name = details.static_details.name().to_string();
         if let Some(rig) = name
             .strip_prefix("flexarm/")
-            .and_then(|r| r.strip_suffix("/telemetry"))
+            .and_then(|r| r.strip_suffix(&format!("/{}", services::LOG_TELEMETRY)))
         {
             rigs.push(rig.to_string());
         }
         CallbackProgression::Continue
     })
     .map_err(|e| TelemetryError::Service {
-        service: "flexarm/*/telemetry".into(),
+        service: format!("flexarm/*/{}", services::LOG_TELEMETRY),
         what: format!("{e:?}"),
     })?;
     rigs.sort();
@@ -334,7 +334,8 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
             }
         };
         if let Some(rig) = rig
-            && let Some(f) = services::open::<Sample>(&node, &rig, "telemetry")?
+            // The logger's own service: a process hogging `telemetry` cannot lock it out.
+            && let Some(f) = services::open::<Sample>(&node, &rig, services::LOG_TELEMETRY)?
         {
             break (rig, f);
         }
@@ -355,11 +356,11 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
     // The controller's column names, if the daemon publishes them. The daemon creates its
     // services one after the other: wait a little for this one to appear too.
     let until = Instant::now() + opts.schema_wait;
-    let mut schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
+    let mut schema_service = services::open::<SchemaText>(&node, &rig, services::LOG_SCHEMA)?;
     while schema_service.is_none() && Instant::now() < until && !done(stop) {
         keep(&mut pending);
         std::thread::sleep(opts.poll_period);
-        schema_service = services::open::<SchemaText>(&node, &rig, "schema")?;
+        schema_service = services::open::<SchemaText>(&node, &rig, services::LOG_SCHEMA)?;
     }
     if let Some(sf) = schema_service {
         let sub = sf
@@ -367,13 +368,13 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
             .history_request(1)
             .create()
             .map_err(|e| TelemetryError::Service {
-                service: format!("flexarm/{rig}/schema"),
+                service: format!("flexarm/{rig}/{}", services::LOG_SCHEMA),
                 what: format!("{e:?}"),
             })?;
         while Instant::now() < until && !done(stop) {
             if let Ok(Some(s)) = sub.receive() {
                 let header = s.payload().as_str().into_owned();
-                let service = format!("flexarm/{rig}/schema");
+                let service = format!("flexarm/{rig}/{}", services::LOG_SCHEMA);
                 let schema = RunSchema::from_header(&header, &service).map_err(|source| {
                     LogError::Schema {
                         rig: rig.clone(),

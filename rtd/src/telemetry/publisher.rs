@@ -9,7 +9,7 @@
 //! drops its ports, which removes the services when no other node holds them.
 
 use super::ring::{Consumer, Producer};
-use super::sample::{Command, Event, EventKind, LoopState, Sample};
+use super::sample::{Command, CommandKind, Event, EventKind, LoopState, Sample};
 use super::services::{self, SchemaText};
 use super::validate::validate;
 use super::{TelemetryConfig, TelemetryError};
@@ -20,6 +20,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+/// Command ring slots that commands from `command` leave free, for those from the stop
+/// service (a flood of valid commands must not fill the ring a stop needs).
+const STOP_RESERVE: usize = 1;
 
 /// Counts of one publisher thread's life, returned by [`TelemetryThread::shutdown`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -164,13 +168,22 @@ pub(super) fn spawn(
     }
 }
 
+type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
+type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
+
 struct Ports {
     _node: Node<ipc::Service>,
     services: services::RigServices,
-    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, Sample, ()>,
-    events: iceoryx2::port::publisher::Publisher<ipc::Service, Event, ()>,
-    commands: iceoryx2::port::subscriber::Subscriber<ipc::Service, Command, ()>,
-    schema: Option<iceoryx2::port::publisher::Publisher<ipc::Service, SchemaText, ()>>,
+    telemetry: Pub<Sample>,
+    events: Pub<Event>,
+    commands: Sub<Command>,
+    schema: Option<Pub<SchemaText>>,
+    /// The logger's own copies (services::LOG_*).
+    log_telemetry: Pub<Sample>,
+    log_events: Pub<Event>,
+    log_schema: Option<Pub<SchemaText>>,
+    /// Stop commands only, read before `commands`.
+    stop: Sub<Command>,
 }
 
 impl Ports {
@@ -192,48 +205,70 @@ impl Ports {
             service: format!("flexarm/{}/{leaf}", cfg.rig),
             what: format!("{e:?}"),
         };
-        let telemetry = svc
-            .telemetry
-            .publisher_builder()
-            .max_loaned_samples(2)
-            .backpressure_strategy(BackpressureStrategy::DiscardData)
-            .create()
-            .map_err(|e| port_err("telemetry", &e))?;
-        let events = svc
-            .events
-            .publisher_builder()
-            .max_loaned_samples(2)
-            .backpressure_strategy(BackpressureStrategy::DiscardData)
-            .create()
-            .map_err(|e| port_err("events", &e))?;
-        let commands = svc
-            .command
-            .subscriber_builder()
-            .buffer_size(cfg.qos.command_buffer)
-            .create()
-            .map_err(|e| port_err("command", &e))?;
-        let schema = match &cfg.csv_header {
-            None => None,
-            Some(h) => {
-                let p = svc
-                    .schema
-                    .publisher_builder()
-                    .create()
-                    .map_err(|e| port_err("schema", &e))?;
-                // Checked in TelemetryConfig::check.
-                let text =
-                    SchemaText::new(h).ok_or_else(|| port_err("schema", &"header too long"))?;
-                p.send_copy(text).map_err(|e| port_err("schema", &e))?;
-                Some(p)
-            }
+        let telemetry = |f: &services::RigServices, log: bool| {
+            let (f, leaf) = if log {
+                (&f.log_telemetry, services::LOG_TELEMETRY)
+            } else {
+                (&f.telemetry, "telemetry")
+            };
+            f.publisher_builder()
+                .max_loaned_samples(2)
+                .backpressure_strategy(BackpressureStrategy::DiscardData)
+                .create()
+                .map_err(|e| port_err(leaf, &e))
+        };
+        let events = |f: &services::RigServices, log: bool| {
+            let (f, leaf) = if log {
+                (&f.log_events, services::LOG_EVENTS)
+            } else {
+                (&f.events, "events")
+            };
+            f.publisher_builder()
+                .max_loaned_samples(2)
+                .backpressure_strategy(BackpressureStrategy::DiscardData)
+                .create()
+                .map_err(|e| port_err(leaf, &e))
+        };
+        let commands = |f: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+            ipc::Service,
+            Command,
+            (),
+        >,
+                        leaf: &str| {
+            f.subscriber_builder()
+                .buffer_size(cfg.qos.command_buffer)
+                .create()
+                .map_err(|e| port_err(leaf, &e))
+        };
+        let schema = |f: &services::RigServices, log: bool| -> Result<_, TelemetryError> {
+            let Some(h) = &cfg.csv_header else {
+                return Ok(None);
+            };
+            let (f, leaf) = if log {
+                (&f.log_schema, services::LOG_SCHEMA)
+            } else {
+                (&f.schema, "schema")
+            };
+            let p = f
+                .publisher_builder()
+                .create()
+                .map_err(|e| port_err(leaf, &e))?;
+            // Checked in TelemetryConfig::check.
+            let text = SchemaText::new(h).ok_or_else(|| port_err(leaf, &"header too long"))?;
+            p.send_copy(text).map_err(|e| port_err(leaf, &e))?;
+            Ok(Some(p))
         };
         Ok(Ports {
+            telemetry: telemetry(&svc, false)?,
+            events: events(&svc, false)?,
+            commands: commands(&svc.command, "command")?,
+            schema: schema(&svc, false)?,
+            log_telemetry: telemetry(&svc, true)?,
+            log_events: events(&svc, true)?,
+            log_schema: schema(&svc, true)?,
+            stop: commands(&svc.stop, services::STOP)?,
             _node: node,
             services: svc,
-            telemetry,
-            events,
-            commands,
-            schema,
         })
     }
 }
@@ -271,15 +306,19 @@ impl Worker {
             .services
             .telemetry
             .dynamic_config()
-            .number_of_subscribers();
+            .number_of_subscribers()
+            + p.services
+                .log_telemetry
+                .dynamic_config()
+                .number_of_subscribers();
         self.subscribers.store(connected, Ordering::Release);
         while let Some(s) = self.sample_rx.pop() {
             self.last_seq = s.seq;
             self.last_state = LoopState::from_code(s.state).unwrap_or(LoopState::Fault);
             self.last_fault = s.fault;
-            match p.telemetry.send_copy(s) {
-                Ok(_) => self.stats.samples_published += 1,
-                Err(_) => self.stats.send_failures += 1,
+            match (p.telemetry.send_copy(s), p.log_telemetry.send_copy(s)) {
+                (Ok(_), Ok(_)) => self.stats.samples_published += 1,
+                _ => self.stats.send_failures += 1,
             }
         }
         while let Some(e) = self.event_rx.pop() {
@@ -287,6 +326,26 @@ impl Worker {
         }
         while let Ok(e) = self.side_rx.try_recv() {
             self.publish_event(p, e);
+        }
+        // The stop service first, so a flood on `command` cannot keep a stop out of the ring.
+        loop {
+            let c = match p.stop.receive() {
+                Ok(Some(sample)) => *sample.payload(),
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(rig = %self.cfg.rig, "receiving stop commands failed: {e:?}");
+                    break;
+                }
+            };
+            if c.kind == CommandKind::Stop as u32 {
+                self.handle_command(p, c, 0);
+            } else {
+                self.reject(
+                    p,
+                    c,
+                    format_args!("{} takes only stop commands", services::STOP),
+                );
+            }
         }
         loop {
             let c = match p.commands.receive() {
@@ -297,15 +356,31 @@ impl Worker {
                     break;
                 }
             };
-            self.handle_command(p, c);
+            self.handle_command(p, c, STOP_RESERVE);
         }
-        if let Some(schema) = &p.schema {
+        for schema in [&p.schema, &p.log_schema].into_iter().flatten() {
             // Delivers the history (the header) to subscribers that connected since.
             let _ = schema.update_connections();
         }
     }
 
-    fn handle_command(&mut self, p: &Ports, c: Command) {
+    /// Answers `c` with `CommandRejected` and `why`.
+    fn reject(&mut self, p: &Ports, c: Command, why: std::fmt::Arguments) {
+        let mut answer = Event::new(
+            EventKind::CommandRejected,
+            self.last_state,
+            self.last_fault,
+            self.last_seq,
+            "",
+        );
+        answer.command_id = c.id;
+        answer.set_reason_fmt(why);
+        self.stats.commands_rejected += 1;
+        self.publish_event(p, answer);
+    }
+
+    /// Validates `c` and forwards it to the loop, leaving `reserve` slots of its ring free.
+    fn handle_command(&mut self, p: &Ports, c: Command, reserve: usize) {
         let mut answer = Event::new(
             EventKind::CommandAccepted,
             self.last_state,
@@ -316,7 +391,7 @@ impl Worker {
         answer.command_id = c.id;
         match validate(&c, &self.cfg.limits) {
             Ok(kind) => {
-                if self.command_tx.push(&c) {
+                if self.command_tx.push_leaving(&c, reserve) {
                     self.stats.commands_accepted += 1;
                     answer.set_reason_fmt(format_args!("{} accepted", kind.name()));
                 } else {
@@ -361,7 +436,7 @@ impl Worker {
             }
             _ => tracing::info!(%rig, ?kind, seq = e.seq, state = e.state, "{reason}"),
         }
-        if p.events.send_copy(e).is_ok() {
+        if p.events.send_copy(e).is_ok() & p.log_events.send_copy(e).is_ok() {
             self.stats.events_published += 1;
         }
     }

@@ -5,6 +5,12 @@
 //! header of the running controller, kept as history so a logger that connects late still
 //! names its columns).
 //!
+//! Two paths of their own, so that a process taking every slot of the services above (any
+//! process of the daemon's uid can) locks out neither the logger nor the stop: the logger's
+//! copies [`LOG_TELEMETRY`], [`LOG_EVENTS`], [`LOG_SCHEMA`] (the same data, their own
+//! subscriber budget, used by `rtd-log` only) and [`STOP`] (stop commands only, its own
+//! publisher budget, read before `command`). SIGTERM remains the stop that always works.
+//!
 //! The daemon opens-or-creates every service with the QoS of [`Qos`] (iceoryx2 verifies that an
 //! existing service offers at least that); subscribers (`rtd-log`, the Python and C examples)
 //! only `open`, so the daemon's QoS is the one in force. Every service has safe overflow on: a
@@ -67,7 +73,31 @@ pub struct Qos {
     pub command_buffer: usize,
     /// Clients that may publish commands at once.
     pub command_publishers: usize,
+    /// Subscribers of the logger's own services (`rtd-log`, and one spare for a second one).
+    pub log_subscribers: usize,
+    /// Clients that may publish on the stop service at once.
+    pub stop_publishers: usize,
 }
+
+/// The logger's copy of `telemetry`.
+pub const LOG_TELEMETRY: &str = "log/telemetry";
+/// The logger's copy of `events`.
+pub const LOG_EVENTS: &str = "log/events";
+/// The logger's copy of `schema`.
+pub const LOG_SCHEMA: &str = "log/schema";
+/// Stop commands only (anything else is answered `CommandRejected`).
+pub const STOP: &str = "stop";
+/// Every service of a rig.
+pub const LEAVES: [&str; 8] = [
+    "telemetry",
+    "events",
+    "command",
+    "schema",
+    LOG_TELEMETRY,
+    LOG_EVENTS,
+    LOG_SCHEMA,
+    STOP,
+];
 
 impl Default for Qos {
     fn default() -> Self {
@@ -78,6 +108,8 @@ impl Default for Qos {
             event_history: 16,
             command_buffer: 64,
             command_publishers: 8,
+            log_subscribers: 2,
+            stop_publishers: 2,
         }
     }
 }
@@ -119,60 +151,72 @@ pub struct RigServices {
     pub events: PubSubFactory<ipc::Service, Event, ()>,
     pub command: PubSubFactory<ipc::Service, Command, ()>,
     pub schema: PubSubFactory<ipc::Service, SchemaText, ()>,
+    pub log_telemetry: PubSubFactory<ipc::Service, Sample, ()>,
+    pub log_events: PubSubFactory<ipc::Service, Event, ()>,
+    pub log_schema: PubSubFactory<ipc::Service, SchemaText, ()>,
+    pub stop: PubSubFactory<ipc::Service, Command, ()>,
 }
 
-/// Opens or creates the four services of `rig` with the daemon's QoS.
+/// Opens or creates the services of `rig` with the daemon's QoS.
 pub fn create(
     node: &Node<ipc::Service>,
     rig: &str,
     q: &Qos,
 ) -> Result<RigServices, TelemetryError> {
-    let telemetry = node
-        .service_builder(&service_name(rig, "telemetry")?)
-        .publish_subscribe::<Sample>()
-        .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(q.telemetry_buffer)
-        .subscriber_max_borrowed_samples(4)
-        .history_size(0)
-        .max_publishers(1)
-        .max_subscribers(q.telemetry_subscribers)
-        .open_or_create()
-        .map_err(|e| service_err(rig, "telemetry", e))?;
-    let events = node
-        .service_builder(&service_name(rig, "events")?)
-        .publish_subscribe::<Event>()
-        .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(q.event_buffer)
-        .history_size(q.event_history)
-        .max_publishers(1)
-        .max_subscribers(q.telemetry_subscribers)
-        .open_or_create()
-        .map_err(|e| service_err(rig, "events", e))?;
-    let command = node
-        .service_builder(&service_name(rig, "command")?)
-        .publish_subscribe::<Command>()
-        .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(q.command_buffer)
-        .history_size(0)
-        .max_publishers(q.command_publishers)
-        .max_subscribers(1)
-        .open_or_create()
-        .map_err(|e| service_err(rig, "command", e))?;
-    let schema = node
-        .service_builder(&service_name(rig, "schema")?)
-        .publish_subscribe::<SchemaText>()
-        .enable_safe_overflow(true)
-        .subscriber_max_buffer_size(2)
-        .history_size(1)
-        .max_publishers(1)
-        .max_subscribers(q.telemetry_subscribers)
-        .open_or_create()
-        .map_err(|e| service_err(rig, "schema", e))?;
+    let telemetry = |leaf: &str, subscribers: usize| {
+        node.service_builder(&service_name(rig, leaf)?)
+            .publish_subscribe::<Sample>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(q.telemetry_buffer)
+            .subscriber_max_borrowed_samples(4)
+            .history_size(0)
+            .max_publishers(1)
+            .max_subscribers(subscribers)
+            .open_or_create()
+            .map_err(|e| service_err(rig, leaf, e))
+    };
+    let events = |leaf: &str, subscribers: usize| {
+        node.service_builder(&service_name(rig, leaf)?)
+            .publish_subscribe::<Event>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(q.event_buffer)
+            .history_size(q.event_history)
+            .max_publishers(1)
+            .max_subscribers(subscribers)
+            .open_or_create()
+            .map_err(|e| service_err(rig, leaf, e))
+    };
+    let schema = |leaf: &str, subscribers: usize| {
+        node.service_builder(&service_name(rig, leaf)?)
+            .publish_subscribe::<SchemaText>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(2)
+            .history_size(1)
+            .max_publishers(1)
+            .max_subscribers(subscribers)
+            .open_or_create()
+            .map_err(|e| service_err(rig, leaf, e))
+    };
+    let commands = |leaf: &str, publishers: usize| {
+        node.service_builder(&service_name(rig, leaf)?)
+            .publish_subscribe::<Command>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(q.command_buffer)
+            .history_size(0)
+            .max_publishers(publishers)
+            .max_subscribers(1)
+            .open_or_create()
+            .map_err(|e| service_err(rig, leaf, e))
+    };
     Ok(RigServices {
-        telemetry,
-        events,
-        command,
-        schema,
+        telemetry: telemetry("telemetry", q.telemetry_subscribers)?,
+        events: events("events", q.telemetry_subscribers)?,
+        command: commands("command", q.command_publishers)?,
+        schema: schema("schema", q.telemetry_subscribers)?,
+        log_telemetry: telemetry(LOG_TELEMETRY, q.log_subscribers)?,
+        log_events: events(LOG_EVENTS, q.log_subscribers)?,
+        log_schema: schema(LOG_SCHEMA, q.log_subscribers)?,
+        stop: commands(STOP, q.stop_publishers)?,
     })
 }
 
@@ -257,7 +301,7 @@ pub unsafe fn force_remove_rig(rig: &str) -> Result<(), TelemetryError> {
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| TelemetryError::Node(format!("{e:?}")))?;
-    for leaf in ["telemetry", "events", "command", "schema"] {
+    for leaf in LEAVES {
         let name = service_name(rig, leaf)?;
         // SAFETY: forwarded to the caller.
         unsafe { node.force_remove_service(&name, MessagingPattern::PublishSubscribe) }

@@ -142,13 +142,14 @@ fn node() -> Node<ipc::Service> {
 /// Waits until `n` subscribers are connected to `rig`'s telemetry (the service exists).
 fn wait_subscribers(rig: &str, n: usize) {
     let node = node();
-    let f = services::open::<Sample>(&node, rig, "telemetry")
-        .unwrap()
-        .unwrap();
+    // rtd-log subscribes to the logger's own copy of the telemetry.
+    let f = [services::LOG_TELEMETRY, "telemetry"]
+        .map(|leaf| services::open::<Sample>(&node, rig, leaf).unwrap().unwrap());
     assert!(
         wait_until(Duration::from_secs(5), || f
-            .dynamic_config()
-            .number_of_subscribers()
+            .iter()
+            .map(|f| f.dynamic_config().number_of_subscribers())
+            .sum::<usize>()
             >= n),
         "{n} subscribers never connected"
     );
