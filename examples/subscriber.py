@@ -8,11 +8,14 @@ Prints one line per sample (seq, time, state, first measurements and inputs) and
 a summary; with --json a single JSON object instead. Samples lost by this subscriber show as
 gaps in seq. The layout mirrors include/flexarm_telemetry.h (docs/telemetry.md); the daemon
 creates the service, this script only opens it, waiting up to --timeout seconds for it.
+It looks for the daemon's iceoryx2 files where the daemon keeps them: --iceoryx2-root, else
+$FLEXARM_IOX2_ROOT (the systemd units set /run/flexarm/iceoryx2), else iceoryx2's default.
 """
 
 import argparse
 import ctypes
 import json
+import os
 import sys
 import time
 
@@ -102,10 +105,19 @@ def main() -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
     ap.add_argument("--stall", type=float, default=0.0,
                     help="connect, then never read for S seconds (a stalled subscriber, for load tests)")
+    ap.add_argument("--iceoryx2-root", default=os.environ.get("FLEXARM_IOX2_ROOT") or None,
+                    help="the daemon's iceoryx2 root directory (default: $FLEXARM_IOX2_ROOT, "
+                         "else iceoryx2's own, /tmp/iceoryx2)")
     args = ap.parse_args()
 
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
-    node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
+    builder = iox2.NodeBuilder.new()
+    if args.iceoryx2_root:
+        # The same root as rtd and rtd-log (rtd::telemetry::root): a fresh config, not the global.
+        config = iox2.config.default()
+        config.global_cfg.root_path = iox2.Path.new(args.iceoryx2_root.rstrip("/") + "/")
+        builder = builder.config(config)
+    node = builder.create(iox2.ServiceType.Ipc)
     service = open_service(node, args.rig, args.timeout)
     subscriber = service.subscriber_builder().create()
     if args.stall > 0:

@@ -6,7 +6,7 @@
 mod telemetry_common;
 
 use iceoryx2::prelude::*;
-use rtd::telemetry::{Command, services};
+use rtd::telemetry::{Command, Sample, services};
 use std::io::{Read, Write};
 use std::os::fd::OwnedFd;
 use std::path::{Path, PathBuf};
@@ -303,7 +303,7 @@ fn a_command_flood_writes_a_bounded_number_of_log_lines() {
 /// records through its own services, and a stop on the stop service ends the run safe.
 #[test]
 fn a_slot_hog_locks_out_neither_the_logger_nor_the_stop() {
-    use rtd::telemetry::{CommandKind, Event, Sample, services::SchemaText};
+    use rtd::telemetry::{CommandKind, Event, services::SchemaText};
     let rig = RigGuard::new("hog");
     let dir = scratch("hog");
     let ctl = dir.join("ctl.bin");
@@ -435,5 +435,155 @@ fn a_slot_hog_locks_out_neither_the_logger_nor_the_stop() {
     assert_eq!(s["last_seq"], n, "rtd-log saw the run to its end: {s}");
     assert!(s["samples"].as_u64().unwrap() > 200, "{s}");
     drop((held_tel, held_ev, held_sch, held_cmd));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 8b. With `FLEXARM_IOX2_ROOT` the daemon and rtd-log meet in a directory of their own
+/// (nothing of theirs under iceoryx2's default root); a root that anyone may write, or that
+/// another user owns, is refused with the reason before any service exists.
+#[test]
+fn the_iceoryx2_root_is_private_and_a_writable_one_is_refused() {
+    use std::os::unix::fs::PermissionsExt;
+    let rig = RigGuard::new("root");
+    let dir = scratch("root");
+    let ctl = dir.join("ctl.bin");
+    write_ctl(&ctl, &rig.0);
+    let stats = dir.join("stats.json");
+
+    // A root the daemon creates itself (mode 0700), shared with rtd-log through the variable.
+    let root = dir.join("iox2");
+    let mut daemon = Kill(
+        rtd(&ctl, &["--duration", "0.5", "--wait-for-subscribers", "1"])
+            .arg("--stats-json")
+            .arg(&stats)
+            .env(rtd::telemetry::root::ENV, &root)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut logger = Kill(
+        rtd_log(&rig.0, &dir)
+            .env(rtd::telemetry::root::ENV, &root)
+            .spawn()
+            .unwrap(),
+    );
+    let status = daemon.wait_for(Duration::from_secs(20));
+    let err = daemon.stderr();
+    assert!(status.is_some_and(|s| s.success()), "{err}");
+    let logged = logger.wait_for(Duration::from_secs(10));
+    assert!(logged.is_some_and(|s| s.success()), "{}", logger.stderr());
+    let s = summary(&dir);
+    assert_eq!(s["last_seq"], cycles(&stats), "{s}");
+    assert_eq!(s["lost"], 0, "{s}");
+    let mode = std::fs::metadata(&root).unwrap().permissions().mode() & 0o777;
+    // 0700 if the daemon made it, 0750 if rtd-log's iceoryx2 was first.
+    assert_eq!(mode & 0o027, 0, "the root is the user's: {mode:o}");
+    // The services never existed under the default root.
+    let default = node();
+    assert!(
+        services::open::<Sample>(&default, &rig.0, "telemetry")
+            .unwrap()
+            .is_none()
+    );
+
+    // Pre-created world-writable, as another user could have left /tmp/iceoryx2.
+    let open = dir.join("open");
+    std::fs::create_dir(&open).unwrap();
+    std::fs::set_permissions(&open, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let out = rtd(&ctl, &["--duration", "0.2"])
+        .env(rtd::telemetry::root::ENV, &open)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "iceoryx2 root directory {}: mode 0777: anyone may write it",
+            open.display()
+        )),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_dir(&open).unwrap().count(),
+        0,
+        "nothing was created in it"
+    );
+
+    // Owned by another user (only root can make one here).
+    // SAFETY: geteuid has no preconditions.
+    if unsafe { libc::geteuid() } == 0 {
+        let theirs = dir.join("theirs");
+        std::fs::create_dir(&theirs).unwrap();
+        std::os::unix::fs::chown(&theirs, Some(65534), Some(65534)).unwrap();
+        let out = rtd(&ctl, &["--duration", "0.2"])
+            .env(rtd::telemetry::root::ENV, &theirs)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("owned by uid 65534, not by this user"),
+            "{err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 8b. `examples/subscriber.py` finds the daemon's private root through
+/// `FLEXARM_IOX2_ROOT`, as rtd-log does. Skipped, with a message, where python3 cannot import
+/// iceoryx2 (telemetry_python installs it).
+#[test]
+fn the_python_example_finds_a_private_root() {
+    let has = Proc::new("python3")
+        .args(["-c", "import iceoryx2"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !has {
+        eprintln!("SKIPPED: python3 with iceoryx2 is not available");
+        return;
+    }
+    let rig = RigGuard::new("pyroot");
+    let dir = scratch("pyroot");
+    let ctl = dir.join("ctl.bin");
+    write_ctl(&ctl, &rig.0);
+    let root = dir.join("iox2");
+    let mut daemon = Kill(
+        rtd(&ctl, &["--duration", "2", "--wait-for-subscribers", "1"])
+            .env(rtd::telemetry::root::ENV, &root)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/subscriber.py");
+    let out = Proc::new("python3")
+        .arg(&script)
+        .args([
+            "--rig",
+            &rig.0,
+            "--count",
+            "100",
+            "--timeout",
+            "10",
+            "--json",
+        ])
+        .env(rtd::telemetry::root::ENV, &root)
+        .env("IOX2_LOG_LEVEL", "Error")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "subscriber.py: {stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(stdout.trim().lines().last().unwrap()).unwrap();
+    assert_eq!(v["received"], 100, "{v}");
+    assert_eq!(v["lost"], 0, "{v}");
+    let status = daemon.wait_for(Duration::from_secs(20));
+    let err = daemon.stderr();
+    assert!(status.is_some_and(|s| s.success()), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -155,7 +155,7 @@ impl LogSummary {
 /// The names of rigs that currently have a telemetry service.
 pub fn rigs_with_telemetry() -> Result<Vec<String>, TelemetryError> {
     let mut rigs = Vec::new();
-    ipc::Service::list(Config::global_config(), |details| {
+    ipc::Service::list(super::root::config()?, |details| {
         let name = details.static_details.name().to_string();
         if let Some(rig) = name
             .strip_prefix("flexarm/")
@@ -300,7 +300,8 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
     let done = |stop: &AtomicBool| {
         stop.load(Ordering::Relaxed) || opts.duration.is_some_and(|d| start.elapsed() >= d)
     };
-    let node = NodeBuilder::new()
+    // The daemon's iceoryx2 root (FLEXARM_IOX2_ROOT), not necessarily iceoryx2's default.
+    let node = super::root::node_builder()?
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| TelemetryError::NodeCreate {

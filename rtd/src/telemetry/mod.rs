@@ -28,6 +28,7 @@ pub mod layout;
 pub mod logger;
 pub mod publisher;
 pub mod ring;
+pub mod root;
 pub mod sample;
 pub mod services;
 pub mod validate;
@@ -57,9 +58,12 @@ pub enum TelemetryError {
     Service { service: String, what: String },
     /// Listing or removing the resources of dead nodes failed.
     #[error(
-        "cleaning up the iceoryx2 resources of dead nodes failed: {0} (remove /tmp/iceoryx2 by hand if no flexarm process runs)"
+        "cleaning up the iceoryx2 resources of dead nodes failed: {0} (remove the iceoryx2 root, FLEXARM_IOX2_ROOT or /tmp/iceoryx2, by hand if no flexarm process runs)"
     )]
     Cleanup(String),
+    /// The iceoryx2 root directory is unusable or others may write it ([`root`]).
+    #[error("iceoryx2 root directory {path}: {what}")]
+    Root { path: String, what: String },
     /// A field of [`TelemetryConfig`] is out of range.
     #[error("telemetry config, field {field}: {what}")]
     Config { field: &'static str, what: String },
@@ -219,6 +223,8 @@ impl RtTelemetry {
 /// service cannot be created, so the daemon can refuse to arm.
 pub fn start(cfg: &TelemetryConfig) -> Result<(TelemetryThread, RtTelemetry), TelemetryError> {
     cfg.check()?;
+    // Before any iceoryx2 file is made: a root another user may write is refused.
+    root::ensure_private()?;
     let (sample_tx, sample_rx) = ring::channel::<Sample>(cfg.ring_capacity);
     let (event_tx, event_rx) = ring::channel::<Event>(cfg.event_capacity);
     let (command_tx, command_rx) = ring::channel::<Command>(cfg.command_capacity);

@@ -195,7 +195,7 @@ impl Ports {
         };
         let node_name = NodeName::new(&name).map_err(|e| node_err(&e))?;
         // The daemon handles SIGINT/SIGTERM itself; iceoryx2 must not install handlers.
-        let node = NodeBuilder::new()
+        let node = super::root::node_builder()?
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()

@@ -114,7 +114,7 @@ impl Default for Qos {
     }
 }
 
-/// Rig names become part of file names under `/tmp/iceoryx2`: `[A-Za-z0-9_.-]`, 1 to 64 chars.
+/// Rig names become part of file names under the iceoryx2 root ([`super::root`]): `[A-Za-z0-9_.-]`, 1 to 64 chars.
 pub fn check_rig_name(rig: &str) -> Result<(), TelemetryError> {
     let ok = !rig.is_empty()
         && rig.len() <= 64
@@ -270,7 +270,7 @@ pub struct CleanupReport {
 /// report then counts nothing, and that is not an error.
 pub fn cleanup_dead_nodes() -> Result<CleanupReport, TelemetryError> {
     let mut report = CleanupReport::default();
-    Node::<ipc::Service>::list(Config::global_config(), |state| {
+    Node::<ipc::Service>::list(super::root::config()?, |state| {
         match state {
             NodeState::Dead(view) => {
                 report.dead += 1;
@@ -297,7 +297,7 @@ pub fn daemon_node_name(rig: &str) -> String {
 /// # Safety
 /// No live node of any process may use a service of `rig` any more.
 pub unsafe fn force_remove_rig(rig: &str) -> Result<(), TelemetryError> {
-    let node = NodeBuilder::new()
+    let node = super::root::node_builder()?
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| TelemetryError::Node(format!("{e:?}")))?;
