@@ -249,8 +249,9 @@ fn a_stalled_stderr_loses_no_telemetry_sample() {
 }
 
 /// Item 6. A flood of malformed commands (tens of thousands a second) is answered in full
-/// but logged at most 10 lines a second per kind, with a "… N more like this" summary; today
-/// every rejection is a line (the issue measured 450 000 lines in 9 s).
+/// but logged at most 10 lines a second per kind, with a "… N more like this" summary, and
+/// without ANSI colour since stderr is a pipe; today every rejection is a line (the issue
+/// measured 450 000 lines in 9 s).
 #[test]
 fn a_command_flood_writes_a_bounded_number_of_log_lines() {
     let rig = RigGuard::new("flood");
@@ -293,6 +294,7 @@ fn a_command_flood_writes_a_bounded_number_of_log_lines() {
         "{lines} lines, {rejections} of them rejections, for {rejected} rejected commands:\n{err}"
     );
     assert!(err.contains("more like this in the last"), "{err}");
+    assert!(!err.contains('\x1b'), "ANSI colour on a pipe:\n{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,12 +1,13 @@
 //! The non-RT publisher thread: drains the rings the loop fills, publishes on iceoryx2, and
 //! validates incoming commands before forwarding them to the loop.
 //!
-//! Every `poll_period` it: publishes every queued sample (`telemetry`) and event (`events`,
-//! also logged with `tracing`), receives every command, validates it
-//! ([`super::validate`]) and either pushes it into the loop's command ring (answering
-//! `CommandAccepted`) or answers `CommandRejected` with the reason, and lets the `schema`
-//! publisher deliver its history to new subscribers. On shutdown it drains once more, then
-//! drops its ports, which removes the services when no other node holds them.
+//! Every `poll_period` it: publishes every queued sample (`telemetry` and the logger's
+//! `log/telemetry`) and event (`events`, `log/events`; also logged with `tracing`, which never
+//! blocks: [`crate::logging`]), receives every command (`stop` first, then `command`),
+//! validates it ([`super::validate`]) and either pushes it into the loop's command ring
+//! (answering `CommandAccepted`) or answers `CommandRejected` with the reason, and lets the
+//! `schema` publishers deliver their history to new subscribers. On shutdown it drains once
+//! more, then drops its ports, which removes the services when no other node holds them.
 
 use super::ring::{Consumer, Producer};
 use super::sample::{Command, CommandKind, Event, EventKind, LoopState, Sample};
