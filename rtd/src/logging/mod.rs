@@ -65,9 +65,9 @@ pub struct Logging {
     finished: AtomicBool,
 }
 
-/// Installs the non-blocking, rate-limited subscriber as the global default and forwards
-/// iceoryx2's log into it. If a global subscriber exists already (a test harness), logging
-/// still goes through the queue it made for this call only where nothing else took over.
+/// Installs the non-blocking, rate-limited subscriber as the global default (unless one is
+/// installed already) and forwards iceoryx2's log into it. The writer thread starts with the
+/// first line ([`queue`]).
 pub fn init(opts: Options) -> Logging {
     // fd 2 duplicated: the writer's blocking write holds no lock of std's stderr.
     let out: Box<dyn Write + Send> = match std::io::stderr().as_fd().try_clone_to_owned() {
@@ -75,16 +75,13 @@ pub fn init(opts: Options) -> Logging {
         Err(_) => Box::new(std::io::stderr()),
     };
     let limits = limit::Limits::new(BURST);
-    let queue = match Queue::spawn(
+    let queue = Arc::new(Queue::spawn(
         out,
         QUEUE_LINES,
         SUMMARY_PERIOD,
         limits.clone(),
         opts.program,
-    ) {
-        Ok(q) => Arc::new(q),
-        Err(e) => panic!("cannot spawn the log writer thread: {e}"),
-    };
+    ));
     let _ = QUEUE.set(queue.clone());
     let filter = EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| EnvFilter::new(opts.default_filter.as_str()));

@@ -6,12 +6,17 @@
 //! into a bounded channel and count what did not fit; one writer thread of its own does the
 //! blocking writes. Every `summary_period` the writer reports how many lines were dropped since
 //! its last report, and [`Queue::finish`] waits a bounded time for the backlog at exit.
+//!
+//! The writer thread starts with the first line, not at [`Queue::spawn`]: `rtd` logs nothing
+//! before it drops its privileges, so the writer, like every other thread, runs with the
+//! daemon's uid, capabilities and no_new_privs (capabilities are per thread; a thread made
+//! before the drop would keep root's bounding set).
 
 use super::limit::Limits;
 use std::io::Write;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, Once};
 use std::time::{Duration, Instant};
 
 /// The counts of a queue's life.
@@ -25,35 +30,56 @@ struct Counts {
     dropped: AtomicU64,
 }
 
+type Start = Box<dyn FnOnce() + Send>;
+
 /// The sending side, shared by every thread that logs.
 pub struct Queue {
     tx: SyncSender<Vec<u8>>,
     counts: Arc<Counts>,
+    start: Mutex<Option<Start>>,
+    started: Once,
 }
 
 impl Queue {
-    /// Starts the writer thread over `out`, holding at most `lines` lines; every
-    /// `summary_period` the writer reports lines dropped since its last report and the
-    /// rate-limit summaries that `limits` owes.
+    /// A queue of at most `lines` lines whose writer thread (started by the first line)
+    /// writes to `out`; every `summary_period` the writer reports lines dropped since its last
+    /// report and the rate-limit summaries that `limits` owes.
     pub fn spawn<W: Write + Send + 'static>(
         out: W,
         lines: usize,
         summary_period: Duration,
         limits: Arc<Limits>,
         program: &'static str,
-    ) -> std::io::Result<Queue> {
+    ) -> Queue {
         let (tx, rx) = sync_channel(lines.max(1));
         let counts = Arc::new(Counts::default());
         let c = counts.clone();
-        std::thread::Builder::new()
-            .name("log-writer".into())
-            .spawn(move || writer(out, rx, c, summary_period, limits, program))?;
-        Ok(Queue { tx, counts })
+        let start: Start = Box::new(move || {
+            // Without a writer the queue fills and every further line is counted as dropped.
+            let _ = std::thread::Builder::new()
+                .name("log-writer".into())
+                .spawn(move || writer(out, rx, c, summary_period, limits, program));
+        });
+        Queue {
+            tx,
+            counts,
+            start: Mutex::new(Some(start)),
+            started: Once::new(),
+        }
+    }
+
+    fn ensure_started(&self) {
+        self.started.call_once(|| {
+            if let Some(f) = self.start.lock().ok().and_then(|mut s| s.take()) {
+                f();
+            }
+        });
     }
 
     /// Queues one line (it should end in `\n`); `false`, counted, when the queue is full.
     /// Never blocks.
     pub fn push(&self, line: Vec<u8>) -> bool {
+        self.ensure_started();
         match self.tx.try_send(line) {
             Ok(()) => {
                 self.counts.queued.fetch_add(1, Ordering::Relaxed);
@@ -76,6 +102,9 @@ impl Queue {
     /// blocked on a stalled stderr stays blocked; the process exits past it.
     pub fn finish(&self, last: Option<String>, timeout: Duration) -> bool {
         let until = Instant::now() + timeout;
+        if last.is_some() {
+            self.ensure_started();
+        }
         if let Some(l) = last {
             let mut line = l.into_bytes();
             line.push(b'\n');
@@ -187,7 +216,7 @@ mod tests {
             got: got.clone(),
             first: true,
         };
-        let q = Queue::spawn(w, 8, Duration::from_secs(3600), Limits::new(10), "t").unwrap();
+        let q = Queue::spawn(w, 8, Duration::from_secs(3600), Limits::new(10), "t");
         assert!(q.push(b"first\n".to_vec()));
         // The writer holds "first" and is blocked in write, like a write to a full pipe.
         entered.recv().unwrap();
