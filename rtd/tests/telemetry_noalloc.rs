@@ -63,12 +63,17 @@ fn rt_side_never_allocates() {
         ));
         while rt.poll_command().is_some() {}
     }
+    // The final sample takes the slot kept for it, past a ring the run may have filled.
+    let mut last = sample(3000);
+    last.state = LoopState::Safe as u8;
+    let final_pushed = rt.push_sample(&last);
     WATCHED.with(|w| w.set(false));
     assert_eq!(allocations(), 0, "the RT side allocated");
     assert!(
-        pushed >= 1024,
-        "the ring took at least its capacity ({pushed})"
+        pushed >= 1023,
+        "the ring took at least its capacity less the final sample's slot ({pushed})"
     );
+    assert!(final_pushed, "the final sample was dropped");
     thread.shutdown().unwrap();
 }
 
