@@ -171,6 +171,8 @@ pub(super) fn spawn(
 
 type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
 type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
+type Factory<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 
 struct Ports {
     _node: Node<ipc::Service>,
@@ -230,12 +232,7 @@ impl Ports {
                 .create()
                 .map_err(|e| port_err(leaf, &e))
         };
-        let commands = |f: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-            ipc::Service,
-            Command,
-            (),
-        >,
-                        leaf: &str| {
+        let commands = |f: &Factory<Command>, leaf: &str| {
             f.subscriber_builder()
                 .buffer_size(cfg.qos.command_buffer)
                 .create()
