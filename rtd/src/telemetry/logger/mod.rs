@@ -179,18 +179,18 @@ impl LogSummary {
 /// The names of rigs that currently have a telemetry service.
 pub fn rigs_with_telemetry() -> Result<Vec<String>, TelemetryError> {
     let mut rigs = Vec::new();
-    ipc::Service::list(Config::global_config(), |details| {
+    ipc::Service::list(super::root::config()?, |details| {
         let name = details.static_details.name().to_string();
         if let Some(rig) = name
             .strip_prefix("flexarm/")
-            .and_then(|r| r.strip_suffix("/telemetry"))
+            .and_then(|r| r.strip_suffix(&format!("/{}", services::LOG_TELEMETRY)))
         {
             rigs.push(rig.to_string());
         }
         CallbackProgression::Continue
     })
     .map_err(|e| TelemetryError::Service {
-        service: "flexarm/*/telemetry".into(),
+        service: format!("flexarm/*/{}", services::LOG_TELEMETRY),
         what: format!("{e:?}"),
     })?;
     rigs.sort();
@@ -229,7 +229,8 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
     let done = |stop: &AtomicBool| {
         stop.load(Ordering::Relaxed) || opts.duration.is_some_and(|d| start.elapsed() >= d)
     };
-    let node = NodeBuilder::new()
+    // The daemon's iceoryx2 root (FLEXARM_IOX2_ROOT), not necessarily iceoryx2's default.
+    let node = super::root::node_builder()?
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| TelemetryError::NodeCreate {
@@ -256,7 +257,7 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
             }
         };
         if let Some(rig) = rig
-            && let Some(f) = services::open::<Sample>(&node, &rig, "telemetry")?
+            && let Some(f) = services::open::<Sample>(&node, &rig, services::LOG_TELEMETRY)?
         {
             break (rig, f);
         }
@@ -294,17 +295,17 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         {
             last_look = Some(now);
             if schema.is_none()
-                && let Some(f) = services::open::<SchemaText>(&node, &rig, "schema")?
+                && let Some(f) = services::open::<SchemaText>(&node, &rig, services::LOG_SCHEMA)?
             {
                 let sub = f
                     .subscriber_builder()
                     .history_request(1)
                     .create()
-                    .map_err(|e| port_err("schema", &e))?;
+                    .map_err(|e| port_err(services::LOG_SCHEMA, &e))?;
                 schema = Some((f, sub));
             }
             if events.is_none()
-                && let Some(f) = services::open::<Event>(&node, &rig, "events")?
+                && let Some(f) = services::open::<Event>(&node, &rig, services::LOG_EVENTS)?
             {
                 let config = f.static_config();
                 let buffer = config.subscriber_max_buffer_size();
@@ -315,14 +316,14 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
                     .buffer_size(buffer)
                     .history_request(history)
                     .create()
-                    .map_err(|e| port_err("events", &e))?;
+                    .map_err(|e| port_err(services::LOG_EVENTS, &e))?;
                 events = Some(sub);
             }
         }
         if let Some((_, sub)) = &schema {
             while let Ok(Some(s)) = sub.receive() {
                 let header = s.payload().as_str().into_owned();
-                let service = format!("flexarm/{rig}/schema");
+                let service = format!("flexarm/{rig}/{}", services::LOG_SCHEMA);
                 let parsed = RunSchema::from_header(&header, &service).map_err(|source| {
                     LogError::Schema {
                         rig: rig.clone(),
