@@ -8,6 +8,14 @@
 use crate::artifact::{Artifact, AxisVar, GridPoint, Mat};
 use crate::error::CtlError;
 
+/// The largest controller `rtd` runs (its telemetry sample has room for this many; the layout is
+/// fixed, docs/telemetry.md): checked here so that `design` never writes a larger one, and before
+/// anything is computed from a file's matrices.
+pub const MAX_STATES: usize = 64;
+pub const MAX_INPUTS: usize = 4;
+pub const MAX_MEASUREMENTS: usize = 16;
+pub const MAX_JOINTS: usize = 2;
+
 /// The dimensions every grid point must agree on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dims {
@@ -119,6 +127,18 @@ fn check_header_fields(a: &Artifact, d: Dims) -> Result<(), CtlError> {
             "ts = {} s, expected a finite period > 0",
             a.ts
         )));
+    }
+    for (what, got, max) in [
+        ("states", d.n, MAX_STATES),
+        ("inputs", d.m, MAX_INPUTS),
+        ("measurements", d.p, MAX_MEASUREMENTS),
+        ("joints", d.c, MAX_JOINTS),
+    ] {
+        if got > max {
+            return Err(invalid(format!(
+                "{got} {what}, at most {max} (what rtd's telemetry carries)"
+            )));
+        }
     }
     if d.n == 0 || d.m == 0 || d.p == 0 {
         return Err(invalid(format!(

@@ -349,3 +349,59 @@ fn the_divergence_guard_needs_one_side_held_and_the_error_growing_beyond_the_ref
         r.step(k as f64 * TS, &[0.01 * k as f64], &mut u).unwrap();
     }
 }
+
+/// The rig's `[safety]` bounds replace the default rule; a controller narrower than the rig keeps
+/// its references inside both its own range less the default margin and the rig's less the rig's.
+#[test]
+fn the_rigs_safety_bounds_override_the_defaults_and_a_narrower_controller_keeps_both_margins() {
+    let a = ctl::testing::ArtifactBuilder::new(2, 1, 2, 1).build();
+    let mut env = model::load_rig(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../configs/rig1dof-horizontal.toml"
+    )))
+    .unwrap()
+    .envelope();
+    env.reference_margin = Some(vec![0.5]);
+    env.following_error = Some(vec![0.7]);
+    env.following_time = Some(0.03);
+    env.divergence_time = Some(0.04);
+    let mut wide = a.clone();
+    wide.limits.joint_min = env.joint_min.clone();
+    wide.limits.joint_max = env.joint_max.clone();
+    let g = GuardLimits::for_rig(&wide, &env);
+    assert_eq!(g.reference_margin, vec![0.5]);
+    assert_eq!(g.following_error_max, vec![0.7]);
+    assert_eq!((g.following_error_time, g.divergence_time), (0.03, 0.04));
+    // Narrowed to ±0.3 rad: the rig's ±2.0 reference range is wider, the controller's own
+    // default margin (10 % of its 0.6 rad span) decides.
+    let mut narrow = a.clone();
+    narrow.limits.joint_min = vec![-0.3];
+    narrow.limits.joint_max = vec![0.3];
+    let g = GuardLimits::for_rig(&narrow, &env);
+    assert!(
+        (g.reference_margin[0] - 0.06).abs() < 1e-12,
+        "{:?}",
+        g.reference_margin
+    );
+    g.check(&narrow).unwrap();
+    // Narrowed to [-2.4, 2.4]: its own default margin (0.48) keeps the references at ±1.92,
+    // inside the rig's ±2.0.
+    let mut near = a.clone();
+    near.limits.joint_min = vec![-2.4];
+    near.limits.joint_max = vec![2.4];
+    let g = GuardLimits::for_rig(&near, &env);
+    assert!(
+        (g.reference_margin[0] - 0.48).abs() < 1e-12,
+        "{:?}",
+        g.reference_margin
+    );
+    // Without [safety] guard keys the default rule applies.
+    env.reference_margin = None;
+    env.following_error = None;
+    env.following_time = None;
+    env.divergence_time = None;
+    assert_eq!(
+        GuardLimits::for_rig(&wide, &env),
+        GuardLimits::defaults_for(&wide)
+    );
+}

@@ -27,8 +27,9 @@ fn scratch(tag: &str) -> PathBuf {
     d
 }
 
-/// `ctl.bin` for `rig`'s services: a controller holding 0 V (u = −k·(x̂₀ + x̂₁), k = 0).
-fn write_ctl(path: &Path, rig: &str) {
+/// `ctl.bin` for the rig file: a controller holding 0 V (u = −k·(x̂₀ + x̂₁), k = 0); its
+/// services are named by [`rtd`]'s `--telemetry-name`.
+fn write_ctl(path: &Path) {
     let b = ctl::testing::ArtifactBuilder::new(4, 1, 4, 1)
         .ts(1e-3)
         .integral(false)
@@ -37,20 +38,23 @@ fn write_ctl(path: &Path, rig: &str) {
             p.k_c = ctl::Mat::from_rows(&[&[0.0, 0.0, 0.0, 0.0]]);
             p.k_est = ctl::Mat::scaled_identity(4, 0.5);
         });
-    let mut l = b.default_limits();
-    l.y_min = vec![-1e4; 4];
-    l.y_max = vec![1e4; 4];
-    let mut a = b.limits(l).build();
-    a.provenance.rig = rig.to_string();
+    let mut a = b.build();
+    ctl::testing::fit_to_rig(&mut a, &model::load_rig(&rig_file()).unwrap());
     ctl::save(path, &a).unwrap();
 }
 
 /// `rtd --sim` at the controller's 1 kHz in real time (not `--fast`), as the other process
 /// tests run it.
-fn rtd(ctl: &Path, extra: &[&str]) -> Proc {
+fn rtd(ctl: &Path, rig: &str, extra: &[&str]) -> Proc {
     let mut c = Proc::new(env!("CARGO_BIN_EXE_rtd"));
+    let dir = ctl.parent().unwrap();
     c.arg("--controller")
         .arg(ctl)
+        .args(["--telemetry-name", rig])
+        .arg("--state-dir")
+        .arg(dir.join("state"))
+        .arg("--lock-dir")
+        .arg(dir.join("lock"))
         .arg("--sim")
         .arg(rig_file())
         .args([
@@ -211,16 +215,20 @@ fn a_stalled_stderr_loses_no_telemetry_sample() {
     let rig = RigGuard::new("stall");
     let dir = scratch("stall");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0);
+    write_ctl(&ctl);
     let stats = dir.join("stats.json");
     let (_never_read, stderr) = stalled_pipe();
     let mut daemon = Kill(
-        rtd(&ctl, &["--duration", "2", "--wait-for-subscribers", "1"])
-            .arg("--stats-json")
-            .arg(&stats)
-            .stderr(Stdio::from(stderr))
-            .spawn()
-            .unwrap(),
+        rtd(
+            &ctl,
+            &rig.0,
+            &["--duration", "2", "--wait-for-subscribers", "1"],
+        )
+        .arg("--stats-json")
+        .arg(&stats)
+        .stderr(Stdio::from(stderr))
+        .spawn()
+        .unwrap(),
     );
     let mut logger = Kill(rtd_log(&rig.0, &dir).spawn().unwrap());
     let node = node();
@@ -257,9 +265,9 @@ fn a_command_flood_writes_a_bounded_number_of_log_lines() {
     let rig = RigGuard::new("flood");
     let dir = scratch("flood");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0);
+    write_ctl(&ctl);
     let mut daemon = Kill(
-        rtd(&ctl, &["--duration", "2"])
+        rtd(&ctl, &rig.0, &["--duration", "2"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
@@ -309,10 +317,10 @@ fn a_slot_hog_locks_out_neither_the_logger_nor_the_stop() {
     let rig = RigGuard::new("hog");
     let dir = scratch("hog");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0);
+    write_ctl(&ctl);
     let stats = dir.join("stats.json");
     let mut daemon = Kill(
-        rtd(&ctl, &[])
+        rtd(&ctl, &rig.0, &[])
             .arg("--stats-json")
             .arg(&stats)
             .stderr(Stdio::piped())
@@ -449,19 +457,23 @@ fn the_iceoryx2_root_is_private_and_a_writable_one_is_refused() {
     let rig = RigGuard::new("root");
     let dir = scratch("root");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0);
+    write_ctl(&ctl);
     let stats = dir.join("stats.json");
 
     // A root the daemon creates itself (mode 0700), shared with rtd-log through the variable.
     let root = dir.join("iox2");
     let mut daemon = Kill(
-        rtd(&ctl, &["--duration", "0.5", "--wait-for-subscribers", "1"])
-            .arg("--stats-json")
-            .arg(&stats)
-            .env(rtd::telemetry::root::ENV, &root)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
+        rtd(
+            &ctl,
+            &rig.0,
+            &["--duration", "0.5", "--wait-for-subscribers", "1"],
+        )
+        .arg("--stats-json")
+        .arg(&stats)
+        .env(rtd::telemetry::root::ENV, &root)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap(),
     );
     let mut logger = Kill(
         rtd_log(&rig.0, &dir)
@@ -492,7 +504,7 @@ fn the_iceoryx2_root_is_private_and_a_writable_one_is_refused() {
     let open = dir.join("open");
     std::fs::create_dir(&open).unwrap();
     std::fs::set_permissions(&open, std::fs::Permissions::from_mode(0o777)).unwrap();
-    let out = rtd(&ctl, &["--duration", "0.2"])
+    let out = rtd(&ctl, &rig.0, &["--duration", "0.2"])
         .env(rtd::telemetry::root::ENV, &open)
         .stderr(Stdio::piped())
         .output()
@@ -518,7 +530,7 @@ fn the_iceoryx2_root_is_private_and_a_writable_one_is_refused() {
         let theirs = dir.join("theirs");
         std::fs::create_dir(&theirs).unwrap();
         std::os::unix::fs::chown(&theirs, Some(65534), Some(65534)).unwrap();
-        let out = rtd(&ctl, &["--duration", "0.2"])
+        let out = rtd(&ctl, &rig.0, &["--duration", "0.2"])
             .env(rtd::telemetry::root::ENV, &theirs)
             .stderr(Stdio::piped())
             .output()
@@ -550,14 +562,18 @@ fn the_python_example_finds_a_private_root() {
     let rig = RigGuard::new("pyroot");
     let dir = scratch("pyroot");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0);
+    write_ctl(&ctl);
     let root = dir.join("iox2");
     let mut daemon = Kill(
-        rtd(&ctl, &["--duration", "2", "--wait-for-subscribers", "1"])
-            .env(rtd::telemetry::root::ENV, &root)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
+        rtd(
+            &ctl,
+            &rig.0,
+            &["--duration", "2", "--wait-for-subscribers", "1"],
+        )
+        .env(rtd::telemetry::root::ENV, &root)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap(),
     );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/subscriber.py");
     let out = Proc::new("python3")

@@ -56,6 +56,12 @@ pub fn load_and_run(bytes: &[u8]) -> Result<(), CtlError> {
     );
     let mut c = Controller::new(&a).expect("a loaded artifact must build a controller");
     run_steps(&a, &mut c);
+    // The daemon's re-certification of what it loaded: a verdict with a reason, never a panic;
+    // an accepted certificate is the recomputed one, below 1 everywhere.
+    match ctl::verify::recertify(&a) {
+        Ok(r) => assert!(r.grid_rho < 1.0 && r.midpoint_rho < 1.0 && r.checked >= a.points.len()),
+        Err(e) => assert!(e.to_string().starts_with("certificate: "), "{e}"),
+    }
     Ok(())
 }
 

@@ -10,14 +10,15 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Most measurements a sample carries (pots, tachos, strain gauges of a 2DOF arm fit easily).
-pub const MAX_Y: usize = 16;
+/// Most measurements a sample carries (pots, tachos, strain gauges of a 2DOF arm fit easily):
+/// the artifact's own bound, so that `design` never writes what telemetry cannot carry.
+pub const MAX_Y: usize = ctl::validate::MAX_MEASUREMENTS;
 /// Most actuator inputs.
-pub const MAX_U: usize = 4;
+pub const MAX_U: usize = ctl::validate::MAX_INPUTS;
 /// Most estimated states.
-pub const MAX_X: usize = 64;
+pub const MAX_X: usize = ctl::validate::MAX_STATES;
 /// Most joints (and so reference channels; controlled outputs are `2 * MAX_J`).
-pub const MAX_J: usize = 2;
+pub const MAX_J: usize = ctl::validate::MAX_JOINTS;
 /// Most scheduling axes (θ_b1, θ_b2, payload).
 pub const MAX_S: usize = 3;
 /// Length of an event's reason text, bytes (UTF-8, NUL-padded).
