@@ -15,6 +15,9 @@ pub enum CtlError {
         #[source]
         source: std::io::Error,
     },
+    /// The file is not a regular file, or too large ([`model::files`]); checked before reading.
+    #[error(transparent)]
+    File(#[from] model::files::FileError),
     /// A problem in a named file (the inner error says which).
     #[error("{}: {source}", path.display())]
     InFile {

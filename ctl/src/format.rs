@@ -129,13 +129,51 @@ pub fn save(path: &Path, a: &Artifact) -> Result<(), CtlError> {
     })
 }
 
-/// Read, check and validate the artifact at `path`; errors name the file.
+/// Largest `ctl.bin` read: [`crate::validate::MAX_GRID_POINTS`] points at `rtd`'s largest
+/// dimensions (64 states, 16 measurements, 4 inputs: ≈ 60 KB a point) is ≈ 62 MB; the largest
+/// shipped schedule (2DOF vertical, 135 points) is 0.65 MB.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Read, check and validate the artifact at `path`; errors name the file. The file must be a
+/// regular file of at most [`MAX_FILE_BYTES`]; its header is checked before the body is read.
 pub fn load(path: &Path) -> Result<Artifact, CtlError> {
-    let bytes = std::fs::read(path).map_err(|source| CtlError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let mut file = model::files::BoundedFile::open(path, MAX_FILE_BYTES, "ctl.bin")?;
+    let head = file.read_head(HEADER_LEN)?;
+    check_head(&head, file.size()).map_err(|e| in_file(path, e))?;
+    let bytes = file.read_rest(head)?;
     from_bytes(&bytes).map_err(|e| in_file(path, e))
+}
+
+/// The magic, the version and the announced length against the file's size, from the first
+/// bytes: a 200 MB file that is not a ctl.bin is refused without reading it.
+fn check_head(head: &[u8], size: u64) -> Result<(), CtlError> {
+    if head.len() < HEADER_LEN || head[..8] != MAGIC {
+        // from_bytes names the defect (truncated header, magic) as for bytes in memory.
+        return from_bytes(head).map(|_| ());
+    }
+    let version = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
+    if version != FORMAT_VERSION {
+        return Err(CtlError::Version {
+            found: version,
+            supported: FORMAT_VERSION,
+        });
+    }
+    let mut len = [0u8; 8];
+    len.copy_from_slice(&head[12..20]);
+    let body_len = u64::from_le_bytes(len);
+    let total = (HEADER_LEN as u64).checked_add(body_len);
+    match total {
+        Some(t) if t == size => Ok(()),
+        Some(t) if t < size => Err(CtlError::TrailingBytes {
+            extra: (size - t) as usize,
+            body_len,
+        }),
+        _ => Err(CtlError::Truncated {
+            at: size as usize,
+            expected: total.unwrap_or(u64::MAX),
+            what: "header + body",
+        }),
+    }
 }
 
 fn in_file(path: &Path, e: CtlError) -> CtlError {

@@ -1,6 +1,7 @@
 //! Checks that an [`Artifact`] is a usable controller: consistent dimensions, finite numbers,
 //! strictly increasing grids, a complete grid of points, a stability certificate (every closed-loop
-//! spectral radius ρ < 1), a positive sampling period and consistent limits.
+//! spectral radius ρ < 1), a sampling period in [`TS_MIN`]..=[`TS_MAX`], at most
+//! [`MAX_GRID_POINTS`] grid points and consistent limits.
 //!
 //! Every message names the field, the grid point (by its axis values) and the offending value,
 //! e.g. `k_c at point (theta_b2=0.52, payload=0.2) has 3 columns, expected 12`.
@@ -46,6 +47,25 @@ pub fn axis_joint(var: AxisVar) -> Option<usize> {
     }
 }
 
+/// Most grid points a schedule may have (the product of its axes' lengths): each is one LQG
+/// synthesis in `design synth` (≈ 0.17 s for the 2DOF vertical rig, certificate midpoints
+/// included, on a 2-core machine: 1024 points ≈ 3 min) and ≈ 5 KB of `ctl.bin` (2DOF), and `rtd`
+/// checks them all at load. The largest shipped schedule has 135.
+pub const MAX_GRID_POINTS: usize = 1024;
+/// Shortest sampling period, s: what `rtd`'s loop can keep (10 µs).
+pub const TS_MIN: f64 = 1e-5;
+/// Longest sampling period, s.
+pub const TS_MAX: f64 = 1.0;
+
+/// The number of grid points of axes of these lengths, if it is at most [`MAX_GRID_POINTS`]
+/// (checked arithmetic: lengths whose product overflows `usize` are refused, not wrapped to 0).
+pub fn grid_points(lengths: impl IntoIterator<Item = usize>) -> Option<usize> {
+    lengths
+        .into_iter()
+        .try_fold(1usize, |acc, n| acc.checked_mul(n))
+        .filter(|&n| n <= MAX_GRID_POINTS)
+}
+
 fn invalid(msg: String) -> CtlError {
     CtlError::Invalid(msg)
 }
@@ -73,9 +93,15 @@ pub fn validate(a: &Artifact) -> Result<(), CtlError> {
     if let Some(e) = &a.payload_estimator {
         crate::payload::check(e, d)?;
     }
-    let expected_points: usize = a.axes.iter().map(|ax| ax.grid.len()).product();
+    let shape: Vec<String> = a.axes.iter().map(|ax| ax.grid.len().to_string()).collect();
+    // Checked: a product that wrapped to 0 let an empty `points` through (issue 14).
+    let Some(expected_points) = grid_points(a.axes.iter().map(|ax| ax.grid.len())) else {
+        return Err(invalid(format!(
+            "schedule grid {} has more than {MAX_GRID_POINTS} points",
+            shape.join("×")
+        )));
+    };
     if a.points.len() != expected_points {
-        let shape: Vec<String> = a.axes.iter().map(|ax| ax.grid.len().to_string()).collect();
         return Err(invalid(format!(
             "points has {} entries, expected {} (grid {})",
             a.points.len(),
@@ -114,9 +140,9 @@ pub fn validate(a: &Artifact) -> Result<(), CtlError> {
 }
 
 fn check_header_fields(a: &Artifact, d: Dims) -> Result<(), CtlError> {
-    if !(a.ts.is_finite() && a.ts > 0.0) {
+    if !(a.ts.is_finite() && (TS_MIN..=TS_MAX).contains(&a.ts)) {
         return Err(invalid(format!(
-            "ts = {} s, expected a finite period > 0",
+            "ts = {} s, expected a sampling period in [{TS_MIN}, {TS_MAX}] s",
             a.ts
         )));
     }

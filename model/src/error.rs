@@ -9,9 +9,13 @@ pub enum ModelError {
     #[error("{file}: cannot read: {message}")]
     Io { file: PathBuf, message: String },
     /// The TOML text does not parse or does not match the expected layout (unknown key, missing key,
-    /// wrong type). The message from the TOML parser names the key and the line.
+    /// wrong type). The message gives the line, the column and the TOML parser's message, never
+    /// the source line ([`crate::files::toml_error`]).
     #[error("{file}: {message}")]
     Syntax { file: PathBuf, message: String },
+    /// A file is not a regular file, too large, or not text ([`crate::files`]).
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// A field has a value outside what the model accepts.
     #[error("{file}: field `{field}` = {value}: expected {expected}")]
     Field {
@@ -51,7 +55,8 @@ impl ModelError {
         ModelError::Field {
             file: file.to_path_buf(),
             field: field.into(),
-            value: value.to_string(),
+            // A long value (a list of 10⁵ numbers) is quoted cut short.
+            value: crate::files::cut(&value.to_string(), crate::files::QUOTE_CHARS).into_owned(),
             expected: expected.into(),
         }
     }

@@ -9,6 +9,8 @@
 //! * [`linear`]: the static equilibrium and the linearisation (A, B, C_m, C_c) of eq. 19.8.
 //! * [`sensors`]: pots, tachos, strain gauges (C_m) and the controlled tip angles (C_c).
 //! * [`sim`]: [`sim::SimRig`], the simulated rig used by `design simulate` and `rtd --sim`.
+//! * [`files`]: the bounded reader every file from outside goes through (regular files only,
+//!   size-checked before reading), and messages that never quote a file's content.
 //!
 //! Conventions (see also `docs/model.md`): angles from the +x axis, counter-clockwise; in the vertical
 //! mounting gravity acts along −y, so θ = 0 is a link held horizontal (the holding input u0 is
@@ -27,6 +29,7 @@ pub mod arm;
 pub mod beam;
 pub mod config;
 mod error;
+pub mod files;
 pub mod linalg;
 pub mod linear;
 pub mod modes;

@@ -221,7 +221,10 @@ fn other_malformed_values_are_reported() {
 #[test]
 fn load_rig_reports_missing_files() {
     let e = model::load_rig(Path::new("/nonexistent/rig.toml")).unwrap_err();
-    assert!(matches!(e, ModelError::Io { .. }));
+    assert!(
+        matches!(e, ModelError::File(model::files::FileError::Open { .. })),
+        "{e:?}"
+    );
     assert!(e.to_string().contains("/nonexistent/rig.toml"));
     // a rig whose database is missing
     let dir = std::env::temp_dir().join(format!("flexarm-model-test-{}", std::process::id()));

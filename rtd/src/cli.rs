@@ -144,12 +144,19 @@ pub enum Command {
     },
 }
 
+/// Longest `--duration` of `rtd` and `rtd-log`, s (≈ 116 days; without it, run until stopped):
+/// the loop's clock counts nanoseconds in a u64 (1e7 s = 1e16 ns, far inside it), and
+/// `Duration::from_secs_f64` panics on what does not fit.
+pub const MAX_DURATION_S: f64 = 1e7;
+
 /// Errors of the command line as a whole.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     #[error(transparent)]
     Daemon(#[from] daemon::DaemonError),
-    #[error("--duration {0}: expected a positive finite number of seconds")]
+    #[error(
+        "--duration {0:?}: expected a positive finite number of seconds, at most {MAX_DURATION_S:e}"
+    )]
     Duration(f64),
     #[error("--plant-payload {0}: expected a finite mass ≥ 0 kg")]
     PlantPayload(f64),
@@ -182,7 +189,7 @@ impl Cli {
             }
         };
         if let Some(d) = self.duration
-            && !(d.is_finite() && d > 0.0)
+            && !(d.is_finite() && d > 0.0 && d <= MAX_DURATION_S)
         {
             return Err(CliError::Duration(d));
         }

@@ -57,8 +57,15 @@ pub struct ReferenceContext {
     pub read_file: fn(&str) -> std::io::Result<String>,
 }
 
+/// A `table:` file: a regular file of at most [`model::files::MAX_TABLE_BYTES`] (a FIFO or
+/// `/dev/zero` is refused, not read).
 fn read_to_string(path: &str) -> std::io::Result<String> {
-    std::fs::read_to_string(path)
+    model::files::read_bounded_string(
+        std::path::Path::new(path),
+        model::files::MAX_TABLE_BYTES,
+        "reference table",
+    )
+    .map_err(|e| std::io::Error::other(e.detail()))
 }
 
 impl ReferenceContext {

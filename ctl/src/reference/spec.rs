@@ -14,20 +14,23 @@ struct P<'a> {
 
 impl P<'_> {
     fn err(&self, message: String) -> CtlError {
+        // A spec comes from the command line or a command: quoted cut short.
         CtlError::Spec {
-            spec: self.spec.to_string(),
+            spec: model::files::cut(self.spec, model::files::QUOTE_CHARS).into_owned(),
             message,
         }
     }
 
     fn num(&self, what: &str, s: &str) -> Result<f64, CtlError> {
         let s = s.trim();
-        let v: f64 = s
-            .parse()
-            .map_err(|_| self.err(format!("{what}: {s:?} is not a number")))?;
+        let v: f64 = s.parse().map_err(|_| {
+            let s = model::files::cut(s, model::files::QUOTE_CHARS);
+            self.err(format!("{what}: {s:?} is not a number"))
+        })?;
         if !v.is_finite() || v.abs() > MAX_ABS {
             return Err(self.err(format!(
-                "{what}: {s} is out of range (finite, |x| ≤ {MAX_ABS})"
+                "{what}: {} is out of range (finite, |x| ≤ {MAX_ABS})",
+                model::files::cut(s, model::files::QUOTE_CHARS)
             )));
         }
         Ok(v)
@@ -137,7 +140,8 @@ impl P<'_> {
             }
             other => {
                 return Err(self.err(format!(
-                    "unknown shape {other:?} (expected hold, step, ramp, sine, square, move, seq or table)"
+                    "unknown shape {:?} (expected hold, step, ramp, sine, square, move, seq or table)",
+                    model::files::cut(other, model::files::QUOTE_CHARS)
                 )));
             }
         };

@@ -12,6 +12,10 @@ pub struct Table {
     pub values: Vec<f64>,
 }
 
+/// Most data rows of a table: 1000 s at 1 kHz (≈ 24 MB of samples for two joints). The file
+/// itself is bounded before it is read ([`model::files::MAX_TABLE_BYTES`]).
+pub const MAX_ROWS: usize = 1_000_000;
+
 fn err(line: usize, message: String) -> CtlError {
     CtlError::Table { line, message }
 }
@@ -57,12 +61,26 @@ impl Table {
                     ),
                 ));
             }
+            let rows_before = times.len();
+            if rows_before >= MAX_ROWS {
+                return Err(err(
+                    line_no,
+                    format!("more than {MAX_ROWS} rows (the most a reference table may have)"),
+                ));
+            }
             for (col, f) in fields.iter().enumerate() {
                 let v: f64 = f.parse().map_err(|_| {
-                    err(
-                        line_no,
-                        format!("column {}: {f:?} is not a number", col + 1),
-                    )
+                    // Quoted only once a row has parsed (the file is a table): the first row
+                    // of a file that is not one (`table:/etc/shadow`) is not printed.
+                    let what = if rows_before == 0 {
+                        "is not a number (the cell is not quoted before a valid row)".to_string()
+                    } else {
+                        format!(
+                            "{:?} is not a number",
+                            model::files::cut(f, model::files::QUOTE_CHARS)
+                        )
+                    };
+                    err(line_no, format!("column {}: {what}", col + 1))
                 })?;
                 // The spec grammar's bound: beyond it, v1 − v0 and t − t0 overflow and the
                 // interpolation gives ±∞ or NaN (a `reference_spec` fuzz-check input; RELIABILITY.md).

@@ -25,6 +25,9 @@ pub enum RunError {
         column: usize,
         cell: String,
     },
+    /// The first header cell is not `name [unit]`: not a run file (its line is not quoted).
+    #[error("{path}: line 1 does not start with a `name [unit]` header cell: not a run file")]
+    NotARunFile { path: String },
     /// Two columns have the same name.
     #[error("{path}: line 1, column {column}: duplicate column `{name}`")]
     Duplicate {

@@ -22,10 +22,11 @@ impl Run {
     /// Read and parse a run file.
     pub fn read(path: &Path) -> Result<Run, RunError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        let text = model::files::read_bounded_string(path, model::files::MAX_RUN_BYTES, "run file")
+            .map_err(|e| RunError::Io {
+                path: p.clone(),
+                source: std::io::Error::other(e.detail()),
+            })?;
         Run::parse(&text, &p)
     }
 
@@ -62,7 +63,7 @@ impl Run {
                     line,
                     column: c + 1,
                     name: columns[c].name.clone(),
-                    value: cell.trim().into(),
+                    value: model::files::cut(cell.trim(), model::files::QUOTE_CHARS).into_owned(),
                 })?;
                 data[c].push(v);
             }
@@ -172,10 +173,15 @@ fn parse_header(header: &str, path: &str) -> Result<Vec<(String, String)>, RunEr
         .enumerate()
         .map(|(c, cell)| {
             let cell = cell.trim();
-            let bad = || RunError::BadHeader {
-                path: path.into(),
-                column: c + 1,
-                cell: cell.into(),
+            // The first cell decides whether this is a run file at all: if not, nothing of the
+            // line is quoted (`design evaluate /etc/shadow` must not print its first line).
+            let bad = || match c {
+                0 => RunError::NotARunFile { path: path.into() },
+                _ => RunError::BadHeader {
+                    path: path.into(),
+                    column: c + 1,
+                    cell: model::files::cut(cell, model::files::QUOTE_CHARS).into_owned(),
+                },
             };
             let inner = cell.strip_suffix(']').ok_or_else(bad)?;
             let open = inner.rfind('[').ok_or_else(bad)?;

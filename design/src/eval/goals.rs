@@ -39,10 +39,12 @@ impl Goals {
     /// Read `[goals]` from a design TOML (other tables are ignored).
     pub fn read(path: &Path) -> Result<Goals, EvalError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| EvalError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        let text =
+            model::files::read_bounded_string(path, model::files::MAX_CONFIG_BYTES, "design file")
+                .map_err(|e| EvalError::Io {
+                    path: p.clone(),
+                    source: std::io::Error::other(e.detail()),
+                })?;
         Goals::parse(&text, &p)
     }
 
@@ -50,7 +52,7 @@ impl Goals {
     pub fn parse(text: &str, path: &str) -> Result<Goals, EvalError> {
         let file: DesignFile = toml::from_str(text).map_err(|e| EvalError::Toml {
             path: path.into(),
-            message: e.to_string(),
+            message: model::files::toml_error(&e, text),
         })?;
         let goals = file
             .goals

@@ -162,15 +162,20 @@ pub fn draw(rig: &Rig, art: &Artifact, p: &Perturbation, seed: u64, index: usize
     (r, trial)
 }
 
+/// Most trials of a study.
+pub const MAX_TRIALS: usize = 10_000;
+
 /// Runs the study, trials in parallel (rayon); the result is independent of the thread count.
 pub fn robustness(rig: &Rig, art: &Artifact, spec: &RobustSpec) -> Result<Study, SimError> {
-    if spec.trials == 0 {
+    // Each trial keeps its metrics; 10⁴ of them is already hours of simulation.
+    if !(1..=MAX_TRIALS).contains(&spec.trials) {
         return Err(SimError::Option {
             what: "trials",
-            value: 0.0,
-            expected: "at least 1",
+            value: spec.trials as f64,
+            expected: "1 to 10000 trials",
         });
     }
+    crate::simulate::sample_count_in_memory(spec.duration, art.ts)?;
     // Parse once up front, so a bad spec is one error, not one per trial.
     let ctx = ReferenceContext::from_artifact(art);
     Reference::parse(&spec.reference, &ctx)?;

@@ -52,13 +52,6 @@ fn sig(name: &str, unit: &str) -> Signal {
 /// Runs the P loop on `rig` (1DOF: joint 1 only), logging reference, hub angle (true), input,
 /// modal coordinates and tip angle and rate.
 fn p_loop(rig: &Rig, ex: &ServoExample) -> Result<Run, SimError> {
-    if !(ex.duration.is_finite() && ex.duration > 0.0) {
-        return Err(SimError::Option {
-            what: "duration",
-            value: ex.duration,
-            expected: "a positive number of seconds",
-        });
-    }
     if !(ex.ts.is_finite() && ex.ts > 0.0 && ex.ts <= 0.1) {
         return Err(SimError::Option {
             what: "period",
@@ -66,6 +59,7 @@ fn p_loop(rig: &Rig, ex: &ServoExample) -> Result<Run, SimError> {
             expected: "0 < ts ≤ 0.1 s",
         });
     }
+    let samples = super::sample_count_in_memory(ex.duration, ex.ts)?;
     let mut sim = SimRig::new(rig, ex.seed)?;
     let nj = rig.n_joints();
     let ns = sim.state().len();
@@ -83,7 +77,6 @@ fn p_loop(rig: &Rig, ex: &ServoExample) -> Result<Run, SimError> {
     let mut y = vec![0.0; sim.measurements().len()];
     let mut u = vec![0.0; nj];
     let mut tip = vec![0.0; nj];
-    let samples = (ex.duration / ex.ts).round() as usize;
     for k in 0..samples {
         let t = k as f64 * ex.ts;
         let r = if t >= ex.step_at { ex.step } else { 0.0 };

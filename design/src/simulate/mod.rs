@@ -44,6 +44,12 @@ pub enum SimError {
         value: f64,
         expected: &'static str,
     },
+    /// More samples than [`MAX_SAMPLES`].
+    #[error(
+        "duration = {duration} s at a period of {ts} s is more than {max} samples: \
+         expected a shorter duration"
+    )]
+    TooLong { duration: f64, ts: f64, max: usize },
     /// The thread writing the run file panicked.
     #[error("the run writer thread panicked: {0}")]
     WriterPanicked(String),
@@ -51,6 +57,50 @@ pub enum SimError {
     /// returned then).
     #[error("the run writer thread stopped at an earlier error")]
     WriterStopped,
+}
+
+/// Most samples one simulation may run: 10⁴ s at 1 kHz. Each sample keeps the true tip angles
+/// in memory (8 B a joint) and writes a run row (≈ 1 KB of CSV for the 2DOF rig), so 10⁷ is
+/// ≈ 0.16 GB of memory, ≈ 10 GB of run file and hours of simulation: more is a typo.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// The number of samples of `duration` s at period `ts`, if it is at most [`MAX_SAMPLES`]:
+/// checked before anything is allocated for them (`--duration 1e9` or a tiny `ts` aborted on
+/// the allocation, issue 14).
+pub fn sample_count(duration: f64, ts: f64) -> Result<usize, SimError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(SimError::Option {
+            what: "duration",
+            value: duration,
+            expected: "a positive number of seconds",
+        });
+    }
+    let n = (duration / ts).round();
+    if !(n.is_finite() && n <= MAX_SAMPLES as f64) {
+        return Err(SimError::TooLong {
+            duration,
+            ts,
+            max: MAX_SAMPLES,
+        });
+    }
+    Ok(n as usize)
+}
+
+/// Most samples of a simulation held in memory as a whole run ([`simulate_to_run`]: the CSV
+/// text and then its columns, ≈ 1.2 KB a sample for the 2DOF rig): 200 s at 1 kHz, ≈ 0.25 GB.
+pub const MAX_IN_MEMORY_SAMPLES: usize = 200_000;
+
+/// [`sample_count`] for a run kept in memory: at most [`MAX_IN_MEMORY_SAMPLES`].
+pub fn sample_count_in_memory(duration: f64, ts: f64) -> Result<usize, SimError> {
+    let n = sample_count(duration, ts)?;
+    if n > MAX_IN_MEMORY_SAMPLES {
+        return Err(SimError::TooLong {
+            duration,
+            ts,
+            max: MAX_IN_MEMORY_SAMPLES,
+        });
+    }
+    Ok(n)
 }
 
 /// How to run one simulation (the plant's fidelity is in the [`Rig`] itself).
@@ -172,13 +222,7 @@ pub fn simulate<S: RowSink>(
     spec: &SimSpec,
     out: &mut S,
 ) -> Result<SimSummary, SimError> {
-    if !(spec.duration.is_finite() && spec.duration > 0.0) {
-        return Err(SimError::Option {
-            what: "duration",
-            value: spec.duration,
-            expected: "a positive number of seconds",
-        });
-    }
+    let samples = sample_count(spec.duration, art.ts)?;
     let mut sim = SimRig::new(rig, spec.seed)?;
     check_fit(rig, &sim, art)?;
     if let Some(h) = spec.max_substep {
@@ -239,14 +283,13 @@ pub fn simulate<S: RowSink>(
     let mut y = vec![0.0; p];
     let mut u = vec![0.0; m];
     let ts = art.ts;
-    let samples = (spec.duration / ts).round() as usize;
     let joints = art.joint_angle_measurement.len();
     let mut summary = SimSummary {
         samples,
         faults: 0,
         first_fault_t: None,
         joints,
-        true_tip: Vec::with_capacity(samples * joints),
+        true_tip: Vec::with_capacity(samples.saturating_mul(joints)),
     };
     let mut tip = vec![0.0; joints];
     let period_ns = ctl::runner::period_ns(ts);
@@ -316,6 +359,7 @@ pub fn simulate_to_run(
     reference: Reference,
     spec: &SimSpec,
 ) -> Result<(crate::run::Run, SimSummary), SimError> {
+    sample_count_in_memory(spec.duration, art.ts)?;
     let mut w = RunWriter::new(Vec::new(), RunSchema::from_artifact(art))?;
     let summary = simulate(rig, art, reference, spec, &mut w)?;
     let text = String::from_utf8(w.into_inner()?).unwrap_or_default();

@@ -25,6 +25,7 @@
 //! ```
 
 use super::SynthError;
+use ctl::validate::{MAX_GRID_POINTS, TS_MAX, TS_MIN};
 use ctl::{Axis, AxisVar};
 use serde::Deserialize;
 use std::path::Path;
@@ -210,10 +211,12 @@ pub const MAX_AXIS_POINTS: usize = 1000;
 impl Design {
     /// Reads and validates a design file.
     pub fn load(path: &Path) -> Result<Design, SynthError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SynthError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text =
+            model::files::read_bounded_string(path, model::files::MAX_CONFIG_BYTES, "design file")
+                .map_err(|e| SynthError::Io {
+                    path: path.display().to_string(),
+                    message: e.detail(),
+                })?;
         Design::parse(&text, &path.display().to_string())
     }
 
@@ -221,15 +224,16 @@ impl Design {
     pub fn parse(text: &str, path: &str) -> Result<Design, SynthError> {
         let raw: RawDesign = toml::from_str(text).map_err(|e| SynthError::Parse {
             path: path.to_string(),
-            message: e.to_string(),
+            message: model::files::toml_error(&e, text),
         })?;
         let ts = raw.ts.unwrap_or(DEFAULT_TS);
-        if !(ts.is_finite() && ts > 0.0 && ts <= 1.0) {
+        // The artifact's bound (what rtd runs), so that design never writes what rtd refuses.
+        if !(ts.is_finite() && (TS_MIN..=TS_MAX).contains(&ts)) {
             return Err(SynthError::field(
                 path,
                 "ts",
                 ts,
-                "a sampling period in (0, 1] s",
+                format!("a sampling period in [{TS_MIN}, {TS_MAX}] s"),
             ));
         }
         let w = raw.weights;
@@ -398,7 +402,15 @@ fn parse_axes(raw: Vec<RawAxis>, path: &str) -> Result<Vec<Axis>, SynthError> {
             ));
         }
         let grid = match (a.grid, a.min, a.max, a.points) {
-            (Some(g), None, None, None) => g,
+            (Some(g), None, None, None) if g.len() <= MAX_AXIS_POINTS => g,
+            (Some(g), None, None, None) => {
+                return Err(SynthError::field(
+                    path,
+                    format!("{field}.grid"),
+                    format!("{} values", g.len()),
+                    format!("at most {MAX_AXIS_POINTS} grid values"),
+                ));
+            }
             (None, Some(lo), Some(hi), Some(n)) => {
                 // The bound on points keeps `points = 1e15` from allocating the grid before
                 // anything else is checked (a `design_config` fuzz-check input; RELIABILITY.md).
@@ -447,6 +459,17 @@ fn parse_axes(raw: Vec<RawAxis>, path: &str) -> Result<Vec<Axis>, SynthError> {
             ));
         }
         axes.push(Axis { var, grid });
+    }
+    // Each grid point is an LQG synthesis (and the certificate checks the midpoints too): the
+    // product is bounded, with checked arithmetic, before anything is synthesised.
+    if ctl::validate::grid_points(axes.iter().map(|a| a.grid.len())).is_none() {
+        let shape: Vec<String> = axes.iter().map(|a| a.grid.len().to_string()).collect();
+        return Err(SynthError::field(
+            path,
+            "schedule.axes",
+            format!("a {} grid", shape.join(" × ")),
+            format!("at most {MAX_GRID_POINTS} grid points in all"),
+        ));
     }
     Ok(axes)
 }

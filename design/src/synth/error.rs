@@ -56,7 +56,8 @@ impl SynthError {
         SynthError::Field {
             path: path.to_string(),
             field: field.into(),
-            value: value.to_string(),
+            // A long value (a grid of 10⁵ numbers) is quoted cut short.
+            value: model::files::cut(&value.to_string(), model::files::QUOTE_CHARS).into_owned(),
             expected: expected.into(),
         }
     }

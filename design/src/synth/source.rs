@@ -131,9 +131,14 @@ impl UserModel {
     /// Reads and validates `ss.json`.
     pub fn load(path: &std::path::Path) -> Result<UserModel, SynthError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SynthError::Io {
+        let text = model::files::read_bounded_string(
+            path,
+            model::files::MAX_MODEL_BYTES,
+            "state-space model",
+        )
+        .map_err(|e| SynthError::Io {
             path: p.clone(),
-            message: e.to_string(),
+            message: e.detail(),
         })?;
         let name = path
             .file_stem()
@@ -143,9 +148,11 @@ impl UserModel {
 
     /// Validates the JSON text of a model; `path` names it in messages.
     pub fn parse(text: &str, path: &str, name: &str) -> Result<UserModel, SynthError> {
+        // serde_json's message quotes a string value it did not expect: cut short.
         let raw: RawSs = serde_json::from_str(text).map_err(|e| SynthError::Parse {
             path: path.into(),
-            message: e.to_string(),
+            message: model::files::cut(&e.to_string(), model::files::TOML_MESSAGE_CHARS)
+                .into_owned(),
         })?;
         let n = raw.a.len();
         if n == 0 {

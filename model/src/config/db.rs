@@ -74,7 +74,7 @@ impl ParamDb {
     pub fn parse(text: &str, file: &Path) -> Result<ParamDb, ModelError> {
         let raw: RawDb = toml::from_str(text).map_err(|e| ModelError::Syntax {
             file: file.to_path_buf(),
-            message: e.to_string(),
+            message: crate::files::toml_error(&e, text),
         })?;
         Ok(ParamDb {
             file: file.to_path_buf(),
@@ -85,10 +85,11 @@ impl ParamDb {
 
     /// Read and parse a database file.
     pub fn load(file: &Path) -> Result<ParamDb, ModelError> {
-        let text = std::fs::read_to_string(file).map_err(|e| ModelError::Io {
-            file: file.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let text = crate::files::read_bounded_string(
+            file,
+            crate::files::MAX_CONFIG_BYTES,
+            "parameter database",
+        )?;
         ParamDb::parse(&text, file)
     }
 

@@ -144,10 +144,7 @@ impl Rig {
 /// Read a rig file and the parameter database it names (relative to the rig file), apply the
 /// overrides and validate.
 pub fn load_rig(path: &Path) -> Result<Rig, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let text = crate::files::read_bounded_string(path, crate::files::MAX_CONFIG_BYTES, "rig file")?;
     let raw = validate::parse_raw(&text, path)?;
     let db_path = path.parent().unwrap_or(Path::new(".")).join(&raw.params);
     let db = ParamDb::load(&db_path)?;

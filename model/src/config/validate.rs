@@ -4,9 +4,10 @@ use super::raw::*;
 use super::*;
 
 pub(super) fn parse_raw(text: &str, file: &Path) -> Result<RawRig, ModelError> {
+    // Without the source line the parser would quote: the file may not be a rig at all.
     toml::from_str(text).map_err(|e| ModelError::Syntax {
         file: file.to_path_buf(),
-        message: e.to_string(),
+        message: crate::files::toml_error(&e, text),
     })
 }
 

@@ -62,8 +62,11 @@ fn install_signal_handlers() -> Result<(), String> {
 
 fn run(args: Args) -> Result<(), String> {
     let duration = match args.duration {
-        Some(s) if !(s.is_finite() && s > 0.0) => {
-            return Err(format!("--duration {s}: expected seconds > 0"));
+        Some(s) if !(s.is_finite() && s > 0.0 && s <= rtd::cli::MAX_DURATION_S) => {
+            return Err(format!(
+                "--duration {s:?}: expected seconds > 0, at most {:e}",
+                rtd::cli::MAX_DURATION_S
+            ));
         }
         Some(s) => Some(Duration::from_secs_f64(s)),
         None => None,

@@ -164,7 +164,7 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let ctx = ctl::ReferenceContext::from_artifact(&art);
     let reference =
         ctl::Reference::parse(&opts.reference, &ctx).map_err(|source| DaemonError::Reference {
-            spec: opts.reference.clone(),
+            spec: model::files::cut(&opts.reference, model::files::QUOTE_CHARS).into_owned(),
             source: Box::new(source),
         })?;
     let law = CtlLaw::new(&art, reference).map_err(|source| DaemonError::Controller {
@@ -225,7 +225,8 @@ fn open_comedi(
         dev: dev.to_path_buf(),
         what,
     };
-    let text = std::fs::read_to_string(rig).map_err(|e| err(format!("{}: {e}", rig.display())))?;
+    let text = model::files::read_bounded_string(rig, model::files::MAX_CONFIG_BYTES, "rig file")
+        .map_err(|e| err(e.to_string()))?;
     let io =
         crate::io::comedi::IoConfig::from_rig_toml(&text, rig).map_err(|e| err(e.to_string()))?;
     let b = crate::io::comedi::open(dev, &io).map_err(|e| err(e.to_string()))?;
@@ -273,7 +274,7 @@ fn open_comedi(
 
 /// Checks what the loop and telemetry need of a (validated) artifact.
 fn check_artifact(a: &ctl::Artifact) -> Result<(), DaemonError> {
-    if !(a.ts.is_finite() && (1e-5..=1.0).contains(&a.ts)) {
+    if !(a.ts.is_finite() && (ctl::validate::TS_MIN..=ctl::validate::TS_MAX).contains(&a.ts)) {
         return Err(DaemonError::Period { ts: a.ts });
     }
     for (what, got, max) in [

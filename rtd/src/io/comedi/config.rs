@@ -174,7 +174,8 @@ impl IoConfig {
             field: field.into(),
             message,
         };
-        let rig: RigFile = toml::from_str(text).map_err(|e| err("(toml)", e.to_string()))?;
+        let rig: RigFile =
+            toml::from_str(text).map_err(|e| err("(toml)", model::files::toml_error(&e, text)))?;
         let io = rig.io.ok_or_else(|| {
             err(
                 "io",
