@@ -35,9 +35,8 @@ pub const MAX_CONFIG_BYTES: u64 = MIB;
 pub const MAX_MODEL_BYTES: u64 = 4 * MIB;
 /// Largest reference table CSV: 10⁶ rows of time and two joints (≈ 30 B a row) fit.
 pub const MAX_TABLE_BYTES: u64 = 64 * MIB;
-/// Largest run CSV that `design evaluate`/`plot` read into memory: an hour at 1 kHz of the
-/// widest schema (≈ 70 columns × ≈ 20 B) is ≈ 5 GB, so this bounds what is read, not what is
-/// logged: 1 GiB, ≈ 12 min of the 2DOF run at 1 kHz (≈ 1.4 KB a row).
+/// Largest run CSV that `design evaluate`/`plot` read into memory (the text, then its columns:
+/// ≈ 2× the file in all). A bound on what is read, not on what `rtd-log` may write.
 pub const MAX_RUN_BYTES: u64 = 1024 * MIB;
 
 /// Why a file from outside could not be read. Every variant names the file and what it was

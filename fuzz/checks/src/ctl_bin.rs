@@ -7,7 +7,8 @@
 //! `ctl.bin` is unchanged by the re-framing.
 //!
 //! Invariants: an accepted file re-encodes to exactly its bytes (one artifact, one encoding)
-//! and builds a controller; each step either gives finite voltages within
+//! and builds a controller, with at most `MAX_GRID_POINTS` points and a period `rtd` runs
+//! (`TS_MIN..=TS_MAX`); each step either gives finite voltages within
 //! `limits.u_min..u_max` or a fault with all outputs at 0 V. A re-framed input is never refused
 //! for its framing.
 
@@ -47,6 +48,16 @@ pub fn load_and_run(bytes: &[u8]) -> Result<(), CtlError> {
             return Err(e);
         }
     };
+    assert!(
+        a.points.len() <= ctl::validate::MAX_GRID_POINTS,
+        "{} grid points accepted",
+        a.points.len()
+    );
+    assert!(
+        (ctl::validate::TS_MIN..=ctl::validate::TS_MAX).contains(&a.ts),
+        "ts = {} accepted",
+        a.ts
+    );
     let again = ctl::to_bytes(&a).expect("a loaded artifact must re-encode");
     assert!(
         again == bytes,

@@ -1,7 +1,8 @@
 //! Design config parser: text → [`design::synth::Design::parse`].
 //!
-//! Invariants: a refused file gets an error naming the file and, for a value error, the field;
-//! an accepted one holds only what validation promises (a period in (0, 1] s, finite weights
+//! Invariants: a refused file gets a short error (at most [`MAX_MESSAGE`] bytes: long values are
+//! cut) naming the file and, for a value error, the field; an accepted one holds only what
+//! validation promises (a period `rtd` runs, in [1e-5, 1] s, at most 1024 grid points, finite weights
 //! ≥ 0 with r > 0 and some q_i > 0 under integral action, a positive or symmetric process
 //! noise, 1 to 3 distinct axes with finite, strictly increasing grids, payloads ≥ 0, finite
 //! limits with u_max > 0 and rate_max > 0).
@@ -30,8 +31,16 @@ pub fn parse(text: &str) -> Result<Design, SynthError> {
     verdict
 }
 
+/// Longest error message: the file, the field, a value cut to 80 characters, what is expected.
+pub const MAX_MESSAGE: usize = 1024;
+
 fn refused(e: &SynthError) {
     let msg = e.to_string();
+    assert!(
+        msg.len() <= MAX_MESSAGE,
+        "a {}-byte message: {msg}",
+        msg.len()
+    );
     assert!(msg.starts_with(ORIGIN), "names no file: {msg}");
     match e {
         SynthError::Parse { message, .. } => assert!(!message.is_empty(), "{msg}"),
@@ -60,7 +69,11 @@ fn all(p: &PerItem, ok: impl Fn(f64) -> bool, what: &str) {
 
 fn accepted(d: &Design, text: &str) {
     assert_eq!(d.text, text);
-    assert!(d.ts.is_finite() && d.ts > 0.0 && d.ts <= 1.0, "ts {}", d.ts);
+    assert!(
+        (ctl::validate::TS_MIN..=ctl::validate::TS_MAX).contains(&d.ts),
+        "ts {}",
+        d.ts
+    );
     all(&d.q_p, |v| v >= 0.0, "q_p");
     all(&d.q_v, |v| v >= 0.0, "q_v");
     all(&d.q_i, |v| v >= 0.0, "q_i");
@@ -90,6 +103,11 @@ fn accepted(d: &Design, text: &str) {
     }
     if let Some(axes) = &d.axes {
         assert!((1..=3).contains(&axes.len()), "{} axes", axes.len());
+        let points: usize = axes.iter().map(|a| a.grid.len()).product();
+        assert!(
+            points <= ctl::validate::MAX_GRID_POINTS,
+            "{points} grid points accepted"
+        );
         for (i, ax) in axes.iter().enumerate() {
             assert!(axes[..i].iter().all(|o| o.var != ax.var), "axis twice");
             let g = &ax.grid;

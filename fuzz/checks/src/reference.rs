@@ -6,7 +6,8 @@
 //! without (`1`, `2`) or with (`3`, `4`) an acceleration limit for moves; any other byte is
 //! taken as `1`. Seeds read naturally: `2move:0.5|seq:hold;step:-0.3@2`.
 //!
-//! Invariants: a refused spec gets a [`ctl::CtlError::Spec`] error quoting it; an accepted one
+//! Invariants: a refused spec gets a [`ctl::CtlError::Spec`] error quoting it (cut to 80
+//! characters) in a message of at most 1 KB; an accepted one
 //! has one reference per joint, finite values at all times, table values interpolated within
 //! their neighbours, moves within their velocity and acceleration limits, a constant value
 //! after its end time; shaped, it stays in the joint range and within the rate limit.
@@ -102,8 +103,11 @@ pub fn parse_and_sample(spec: &str, ctx: &ReferenceContext) -> Result<Reference,
     match &r {
         Ok(r) => accepted(r, ctx),
         Err(CtlError::Spec { spec: s, message }) => {
-            assert_eq!(s, spec, "the error quotes another spec");
+            let quoted = model::files::cut(spec, model::files::QUOTE_CHARS);
+            assert_eq!(s, &quoted, "the error quotes another spec");
             assert!(!message.is_empty(), "spec error without a message");
+            let msg = r.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(msg.len() <= 1024, "a {}-byte message: {msg}", msg.len());
         }
         Err(other) => panic!("Reference::parse returned a non-spec error: {other}"),
     }

@@ -45,19 +45,24 @@ pub fn parse_and_build(text: &str) -> Result<Rig, ModelError> {
             Ok(rig)
         }
         Err(e) => {
-            refused(&e, db);
+            refused(&e, db, text);
             Err(e)
         }
     }
 }
 
-fn refused(e: &ModelError, db: &ParamDb) {
+fn refused(e: &ModelError, db: &ParamDb, text: &str) {
     let msg = e.to_string();
+    assert!(msg.len() <= 2048, "a {}-byte message: {msg}", msg.len());
     let origin = Path::new(ORIGIN);
     match e {
         ModelError::Syntax { file, message } => {
             assert_eq!(file, origin, "{msg}");
             assert!(!message.is_empty(), "syntax error without a message");
+            // The source line is never quoted (the file may be anything: `/etc/shadow`).
+            for line in text.lines().map(str::trim).filter(|l| l.len() >= 24) {
+                assert!(!message.contains(line), "quotes the line {line:?}: {msg}");
+            }
         }
         ModelError::Field { file, field, .. } => {
             assert!(file == origin || *file == db.file, "names no file: {msg}");
