@@ -132,13 +132,16 @@ unsafe extern "C" {
     fn libc_mkfifo(path: *const std::ffi::c_char, mode: u32) -> i32;
 }
 
+/// An edit of a file's bytes.
+type Edit = Box<dyn Fn(&mut Vec<u8>)>;
+
 #[test]
 fn load_checks_magic_version_and_length_from_the_header() {
     let good = ctl::to_bytes(&ArtifactBuilder::new(2, 1, 2, 1).build()).unwrap();
     let p = tmp("good.bin");
     std::fs::write(&p, &good).unwrap();
     ctl::load(&p).unwrap();
-    let cases: [(&str, Box<dyn Fn(&mut Vec<u8>)>, &str); 4] = [
+    let cases: [(&str, Edit, &str); 4] = [
         ("magic", Box::new(|b| b[0] = b'X'), "not a ctl.bin file"),
         ("version", Box::new(|b| b[8] = 99), "format version 99"),
         ("short", Box::new(|b| b.truncate(b.len() - 1)), "truncated"),

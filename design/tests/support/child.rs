@@ -60,6 +60,8 @@ fn drain(mut r: impl Read + Send + 'static) -> std::thread::JoinHandle<(String, 
 }
 
 /// Run `cmd` bounded (see the module doc).
+// The child is reaped by `wait4` (for its rusage), which clippy does not see.
+#[allow(clippy::zombie_processes)]
 pub fn run(mut cmd: Command) -> Outcome {
     cmd.stdin(Stdio::null())
         .stdout(Stdio::null())
