@@ -2,7 +2,7 @@
 //! [`Design`] that can only hold sensible values.
 //!
 //! ```toml
-//! ts = 0.001                  # sampling period, s
+//! ts = 0.001                  # sampling period, s: 1e-5 ..= 1 (what rtd runs)
 //! integral = true             # integral action of §19.5 on/off
 //! [weights]                   # scalars, or one value per joint (r: per input)
 //! q_p = 1.0e4
@@ -18,6 +18,7 @@
 //! [[schedule.axes]]
 //! var = "theta_b2"            # theta_b1, theta_b2 or payload
 //! grid = [-2.0, -1.0, 0.0, 1.0, 2.0]   # or: min = -2.0, max = 2.0, points = 5
+//!                             # ≤ 1000 points an axis, ≤ 1024 in all
 //! [limits]
 //! u_max = 10.0                # V (u_min defaults to −u_max); joint_min/max, rate_max, y_min/y_max
 //! [goals]                     # read by `design evaluate`
@@ -205,7 +206,8 @@ pub const DEFAULT_TS: f64 = 1e-3;
 pub const DEFAULT_Q_W: f64 = 1.0;
 /// Default random-walk intensity of an input disturbance, V² per sample.
 pub const DEFAULT_Q_D: f64 = 1.0e-6;
-/// Most points `min`/`max`/`points` may ask of one schedule axis (each is an LQG synthesis).
+/// Most points of one schedule axis, by `grid = [...]` or `min`/`max`/`points` (each is an LQG
+/// synthesis); all axes together are bounded by [`ctl::validate::MAX_GRID_POINTS`].
 pub const MAX_AXIS_POINTS: usize = 1000;
 
 impl Design {
