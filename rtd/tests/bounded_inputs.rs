@@ -29,14 +29,15 @@ fn tmp(name: &str) -> PathBuf {
 fn good_controller() -> PathBuf {
     static P: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     P.get_or_init(|| {
+        // As daemon_refuse.rs builds it: a controller the rig and the load checks accept.
         let rig = model::config::load_rig(&cfg("rig1dof-horizontal.toml")).unwrap();
         let sim = model::sim::SimRig::new(&rig, 1).unwrap();
         let (p, m) = (sim.measurements().len(), sim.n_inputs());
-        let b = ctl::testing::ArtifactBuilder::new(4, m, p, 1);
-        let mut l = b.default_limits();
-        l.y_min = vec![-1e6; p];
-        l.y_max = vec![1e6; p];
-        let a = b.limits(l).ts(1e-3).build();
+        let mut a = ctl::testing::ArtifactBuilder::new(4, m, p, 1)
+            .integral(false)
+            .ts(1e-3)
+            .build();
+        ctl::testing::fit_to_rig(&mut a, &rig);
         let path = tmp("good.bin");
         ctl::save(&path, &a).unwrap();
         path

@@ -234,7 +234,7 @@ impl Design {
             return Err(SynthError::field(
                 path,
                 "ts",
-                ts,
+                format!("{ts:?}"),
                 format!("a sampling period in [{TS_MIN}, {TS_MAX}] s"),
             ));
         }

@@ -1,7 +1,9 @@
 //! The daemon: start-up in the order of issue 5 part 1, each step checked and reported, then
 //! the loop, the supervisor and telemetry, and the exit report.
 //!
-//! 1. load and validate `ctl.bin` (refused before any backend is opened),
+//! 1. load and validate `ctl.bin` (refused before any backend is opened); then take the rig's
+//!    and the device's locks (a second daemon is refused here) and refuse a latched rig
+//!    ([`guard`]: [`owner`], [`latch`]),
 //! 2. open the I/O backend and check it matches the controller,
 //! 3. preallocate (loop buffers, controller, statistics),
 //! 4. `mlockall(MCL_CURRENT | MCL_FUTURE)`,
@@ -16,10 +18,14 @@
 //! Steps 4 and 6–8 need privileges; without them the daemon stops with what to grant, or with
 //! `--allow-non-rt` warns and continues. `--fast` skips them (normal priority, no waiting).
 
+mod guard;
+pub mod latch;
 mod loop_thread;
+pub mod owner;
 pub mod port;
 mod runner;
 pub mod steps;
+mod trust;
 
 pub use port::Port;
 pub use runner::{run_with, run_with_port, write_stats};
@@ -41,6 +47,16 @@ pub enum Plant {
     Comedi { dev: PathBuf, rig: PathBuf },
 }
 
+impl Plant {
+    /// The device this plant drives (None: simulated).
+    pub fn device(&self) -> Option<&Path> {
+        match self {
+            Plant::Sim(_) => None,
+            Plant::Comedi { dev, .. } => Some(dev),
+        }
+    }
+}
+
 /// Everything `rtd` is told on its command line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DaemonOptions {
@@ -51,7 +67,13 @@ pub struct DaemonOptions {
     /// The true payload on the simulated rig, kg, unknown to the controller (`--plant-payload`;
     /// None: the rig's nominal). Ignored for a real rig.
     pub plant_payload: Option<f64>,
+    /// The operator's `--foreign-controller` override ([`ctl::verify::Override`]).
+    pub foreign_controller: bool,
     pub rt: RtOptions,
+    /// Where the latch is kept (`--state-dir`; [`latch::default_state_dir`]).
+    pub state_dir: PathBuf,
+    /// Where the owner locks are (`--lock-dir`; [`owner::DEFAULT_LOCK_DIR`]).
+    pub lock_dir: PathBuf,
 }
 
 /// The options that apply whatever the plant.
@@ -76,6 +98,9 @@ pub struct RtOptions {
     pub overrun: crate::looping::OverrunPolicy,
     /// Fault on a measurement frozen bit-identical for this many samples (0: off).
     pub stuck_samples: u32,
+    /// The runtime guards the law runs with, which also bound the reference commands (None:
+    /// `ctl::GuardLimits::defaults_for` the artifact; `rtd` sets the rig's).
+    pub guards: Option<ctl::GuardLimits>,
 }
 
 impl Default for RtOptions {
@@ -93,6 +118,7 @@ impl Default for RtOptions {
             subscriber_timeout: std::time::Duration::from_secs(10),
             overrun: crate::looping::OverrunPolicy::default(),
             stuck_samples: 0,
+            guards: None,
         }
     }
 }
@@ -114,6 +140,12 @@ pub enum DaemonError {
     Rig {
         path: PathBuf,
         source: Box<model::ModelError>,
+    },
+    /// The rig's `[safety]` guard bounds do not fit the controller's joints.
+    #[error("rig {path}: [safety] does not fit the controller: {source}")]
+    Guards {
+        path: PathBuf,
+        source: Box<ctl::CtlError>,
     },
     #[error("comedi {dev}: {what}")]
     Comedi { dev: PathBuf, what: String },
@@ -142,6 +174,25 @@ pub enum DaemonError {
     StatsJson { path: PathBuf, what: String },
     #[error("the loop stalled and did not come back; the safe output was forced ({0})")]
     Stalled(String),
+    #[error("the loop thread died (supervisor: {0})")]
+    LoopDied(String),
+    /// Another daemon owns the rig or the device (or the lock cannot be taken).
+    #[error(transparent)]
+    Owner(#[from] owner::OwnerError),
+    #[error(transparent)]
+    State(#[from] latch::LatchError),
+    /// The rig is latched: nothing was run.
+    #[error(
+        "rig {rig:?} is held: {record} (kept in {}). The loop was not started ({safe}). Find and fix the cause, then clear the latch: {reset}",
+        kept.display()
+    )]
+    Held {
+        rig: String,
+        record: Box<latch::Record>,
+        kept: PathBuf,
+        safe: String,
+        reset: String,
+    },
 }
 
 /// What a run produced.
@@ -157,39 +208,64 @@ pub struct RunSummary {
 pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let mut steps = Vec::new();
     // 1. The controller, before anything touches an actuator.
-    let art = ctl::load(&opts.controller).map_err(|source| DaemonError::Controller {
-        path: opts.controller.clone(),
-        source: Box::new(source),
-    })?;
+    let (art, verified, rig) = trust::load_verified(opts)?;
     let ctx = ctl::ReferenceContext::from_artifact(&art);
     let reference =
         ctl::Reference::parse(&opts.reference, &ctx).map_err(|source| DaemonError::Reference {
             spec: model::files::cut(&opts.reference, model::files::QUOTE_CHARS).into_owned(),
             source: Box::new(source),
         })?;
-    let law = CtlLaw::new(&art, reference).map_err(|source| DaemonError::Controller {
+    let mut law = CtlLaw::new(&art, reference).map_err(|source| DaemonError::Controller {
         path: opts.controller.clone(),
         source: Box::new(source),
     })?;
+    // The guards from the rig's envelope, not from the controller being right.
+    let guards = ctl::GuardLimits::for_rig(&art, &rig.envelope());
+    law.set_guards(&guards)
+        .map_err(|source| DaemonError::Guards {
+            path: rig.file.clone(),
+            source: Box::new(source),
+        })?;
     check_artifact(&art)?;
     steps.push(StepReport::ok(
         Step::LoadController,
         format!(
-            "{} (rig {}, ts {} s, {} states, {} inputs, {} measurements, worst ρ {:.4})",
+            "{} (rig {}, ts {} s, {} states, {} inputs, {} measurements, worst ρ {:.4}; \
+             recomputed: grid ρ {:.4}, midpoints ρ {:.4}, {} points; within the rig's envelope)",
             opts.controller.display(),
             art.provenance.rig,
             art.ts,
             art.states.len(),
             art.inputs.len(),
             art.measurements.len(),
-            art.worst_rho
+            art.worst_rho,
+            verified.certificate.grid_rho,
+            verified.certificate.midpoint_rho,
+            verified.certificate.checked,
         ),
     ));
     log_step(steps.last().unwrap());
     let mut rt_opts = opts.rt.clone();
+    rt_opts.guards = Some(guards);
     if rt_opts.telemetry_rig.as_deref() == Some("") {
         rt_opts.telemetry_rig = Some(art.provenance.rig.clone());
     }
+    // Between 1 and 2: one owner per rig and device; a latched rig stays held.
+    // Keyed by the rig file's name: with --foreign-controller the artifact names another rig.
+    let guard = guard::begin(opts, &rig.name)?;
+    let result = open_and_run(opts, &art, law, steps, &rt_opts);
+    guard.end(&result);
+    result
+}
+
+/// Steps 2 to 10 and the run, on the plant of `opts`.
+fn open_and_run(
+    opts: &DaemonOptions,
+    art: &ctl::Artifact,
+    law: CtlLaw,
+    steps: Vec<StepReport>,
+    rt_opts: &RtOptions,
+) -> Result<RunSummary, DaemonError> {
     // 2. The backend.
     match &opts.plant {
         Plant::Sim(path) => {
@@ -206,9 +282,9 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
                 detail.push_str(&format!(", true payload {kg} kg"));
             }
             let safe: Arc<dyn SafeOutput> = b.safe_handle();
-            run_with(&art, law, b, Some(safe), detail, steps, &rt_opts, ())
+            run_with(art, law, b, Some(safe), detail, steps, rt_opts, ())
         }
-        Plant::Comedi { dev, rig } => open_comedi(&art, law, dev, rig, steps, &rt_opts),
+        Plant::Comedi { dev, rig } => open_comedi(art, law, dev, rig, steps, rt_opts),
     }
 }
 

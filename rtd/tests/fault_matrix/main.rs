@@ -14,7 +14,10 @@ mod loop_common;
 mod telemetry_common;
 
 mod common;
+mod guards;
 mod io;
+mod latch;
+mod owner;
 mod privilege;
 mod process;
 mod sensors;

@@ -16,7 +16,9 @@ use std::time::Duration;
 /// A 1 ms real-time in-process run until `sig` arrives 300 cycles in (SCHED_FIFO 10 where
 /// this process may: the loop sleeps every period).
 fn signal_mid_motion(sig: libc::c_int) {
-    let a = artifact(2.0, 0.0);
+    // 1 V: the held reference's following-error bound (0.5 rad at 0.54 rad/s) leaves ~0.9 s
+    // for the signal to arrive.
+    let a = artifact(1.0, 0.0);
     let (r, log) = rec();
     let opts = RtOptions {
         duration: None,
@@ -64,13 +66,13 @@ fn signal_mid_motion(sig: libc::c_int) {
         "{states:?}"
     );
     assert!(tel.events_of(EventKind::Fault).is_empty());
-    // In motion when the signal came: the last controller output was the 2 V drive.
+    // In motion when the signal came: the last controller output was the 1 V drive.
     let ops = log.lock().unwrap().clone();
     let last_write = ops.iter().rev().find_map(|o| match o {
         crate::loop_common::Op::Write(u) => Some(u[0]),
         _ => None,
     });
-    assert_eq!(last_write, Some(2.0));
+    assert_eq!(last_write, Some(1.0));
     assert_ends_safe(&log);
     assert_final_sample(&tel, State::Safe);
     let samples = tel.samples.lock().unwrap();
@@ -96,27 +98,28 @@ fn sigint_mid_motion_stops_safe() {
 }
 
 /// A scratch directory for the files of an `rtd` run.
-fn scratch(tag: &str) -> PathBuf {
+pub(crate) fn scratch(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fault-matrix-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
-/// `ctl.bin` for `rig`'s services: the constant-drive controller of `u0` volts.
-fn write_ctl(path: &Path, rig: &str, u0: f64) {
-    let mut a = artifact(u0, 0.0);
-    a.provenance.rig = rig.to_string();
-    ctl::save(path, &a).unwrap();
+/// `ctl.bin` for the rig file: the constant-drive controller of `u0` volts (a few [`CREEP_V`]
+/// at most, for runs of more than ~0.3 s; its services are named by `--telemetry-name`).
+pub(crate) fn write_ctl(path: &Path, u0: f64) {
+    ctl::save(path, &bound_artifact(u0, 0.0)).unwrap();
 }
 
 /// `rtd --sim` in real time at normal priority (as a dry run from whatever user runs the test).
-fn rtd(ctl: &Path, extra: &[&str]) -> Command {
+pub(crate) fn rtd(ctl: &Path, extra: &[&str]) -> Command {
     rtd_on(ctl, false, extra)
 }
 
 /// The same against the rig file's `[io]` map on `/dev/comedi0` if `comedi`, else `--sim`.
-fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
+/// The latch and the owner locks live in `state/` and `lock/` beside `ctl`, so that runs from
+/// one scratch directory share them and other tests' runs do not.
+pub(crate) fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_rtd"));
     c.arg("--controller").arg(ctl);
     if comedi {
@@ -132,6 +135,10 @@ fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
             "--overrun-per-second",
             "0",
         ])
+        .arg("--state-dir")
+        .arg(state_dir(ctl))
+        .arg("--lock-dir")
+        .arg(lock_dir(ctl))
         .args(extra)
         .env("RUST_LOG", "info");
     // SAFETY: geteuid has no preconditions.
@@ -141,7 +148,28 @@ fn rtd_on(ctl: &Path, comedi: bool, extra: &[&str]) -> Command {
     c
 }
 
-struct Kill(Child);
+/// The state directory of the runs of `ctl` (see [`rtd_on`]).
+pub(crate) fn state_dir(ctl: &Path) -> PathBuf {
+    ctl.parent().unwrap().join("state")
+}
+
+/// The lock directory of the runs of `ctl`.
+pub(crate) fn lock_dir(ctl: &Path) -> PathBuf {
+    ctl.parent().unwrap().join("lock")
+}
+
+/// `rtd reset` of `rig`'s latch in the state directory of `ctl`'s runs.
+pub(crate) fn reset(ctl: &Path, rig: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rtd"))
+        .args(["reset", "--rig", rig, "--state-dir"])
+        .arg(state_dir(ctl))
+        .arg("--lock-dir")
+        .arg(lock_dir(ctl))
+        .output()
+        .unwrap()
+}
+
+pub(crate) struct Kill(pub(crate) Child);
 impl Drop for Kill {
     fn drop(&mut self) {
         let _ = self.0.kill();
@@ -200,10 +228,10 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     let rig = RigGuard::new("sigkill");
     let dir = scratch("sigkill");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, CREEP_V);
     let node = node();
     let first = Kill(
-        rtd(&ctl, &[])
+        rtd(&ctl, &["--telemetry-name", &rig.0])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -224,8 +252,18 @@ fn sigkill_of_rtd_then_a_restart_cleans_the_stale_state_and_serves_again() {
     // concurrent test) may already remove it, so only the end state is asserted.
     let name = services::daemon_node_name(&rig.0);
 
+    // The next start is held (the run did not end cleanly: fault_matrix::latch) until reset.
+    let held = rtd(&ctl, &["--duration", "1.0"]).output().unwrap();
+    assert_eq!(
+        held.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&held.stderr)
+    );
+    assert!(reset(&ctl, RIG_NAME).status.success());
+
     // The restart cleans up by itself and serves the telemetry of a new run.
-    let second = rtd(&ctl, &["--duration", "1.0"])
+    let second = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "1.0"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -258,9 +296,9 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let rig = RigGuard::new("replace");
     let dir = scratch("replace");
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 1.0);
+    write_ctl(&ctl, CREEP_V);
     let node = node();
-    let run = rtd(&ctl, &["--duration", "1.5"])
+    let run = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "1.5"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -269,9 +307,10 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
     let mut got = Vec::new();
     std::thread::sleep(Duration::from_millis(400));
     receive_all(&sub, &mut got);
-    // Replaced by another valid controller (−2 V), the way an install would (rename) …
+    // Replaced by another valid controller (−2 creep drives), the way an install would
+    // (rename) …
     let other = dir.join("other.bin");
-    write_ctl(&other, &rig.0, -2.0);
+    write_ctl(&other, -2.0 * CREEP_V);
     std::fs::rename(&other, &ctl).unwrap();
     std::thread::sleep(Duration::from_millis(300));
     receive_all(&sub, &mut got);
@@ -289,13 +328,15 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
         .collect();
     assert!(running.len() > 500, "{} running samples", running.len());
     assert!(
-        running.iter().all(|&u| u == 1.0),
+        running.iter().all(|&u| u == CREEP_V),
         "the controller changed while running"
     );
     let last = got.last().unwrap();
     assert_eq!((last.state, last.u[0]), (State::Safe as u8, 0.0));
     // A restart loads the file as it is now, and refuses it before touching an actuator.
-    let again = rtd(&ctl, &["--duration", "0.2"]).output().unwrap();
+    let again = rtd(&ctl, &["--telemetry-name", &rig.0, "--duration", "0.2"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&again.stderr);
     assert_eq!(again.status.code(), Some(1), "{err}");
     assert!(
@@ -306,7 +347,7 @@ fn a_ctl_bin_replaced_while_running_is_ignored_until_restart() {
 }
 
 /// SIGTERM mid-motion through the libcomedi test double hosting the simulated rig: the DAC
-/// codes the double recorded end with the 0 V code, after a 2 V drive.
+/// codes the double recorded end with the 0 V code, after a 1 V drive.
 #[cfg(feature = "comedi")]
 #[test]
 fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
@@ -318,9 +359,11 @@ fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
         rig = rig_file().display()
     );
     let ctl = dir.join("ctl.bin");
-    write_ctl(&ctl, &rig.0, 2.0);
+    // 1 V: the held reference's following-error bound (0.5 rad at 0.54 rad/s) leaves ~0.9 s
+    // for the 300 cycles to be seen and the signal sent.
+    write_ctl(&ctl, 1.0);
     let mut child = Kill(
-        rtd_on(&ctl, true, &[])
+        rtd_on(&ctl, true, &["--telemetry-name", &rig.0])
             .envs(double_env(&dir, &board))
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -352,14 +395,14 @@ fn sigterm_mid_motion_through_the_comedi_double_leaves_the_dac_at_0v() {
         .unwrap();
     assert!(status.success(), "{err}");
     assert!(err.contains("rtd: safe after"), "{err}");
-    // u1 is AO 1/0, ±10 V over 16 bits: 0 V is code 32768, the 2 V drive 39321.
+    // u1 is AO 1/0, ±10 V over 16 bits: 0 V is code 32768, the 1 V drive 36045.
     let u1: Vec<(u64, i64)> = dac_writes(&record(&dir.join("record.json")))
         .into_iter()
         .filter(|w| (w.0, w.1) == (1, 0))
         .map(|w| (w.2, w.3))
         .collect();
     let last_drive = u1.iter().rposition(|w| w.0 != 32768).expect("a drive");
-    assert!(u1[last_drive].0 > 39000, "{:?}", u1[last_drive]);
+    assert!(u1[last_drive].0 > 36000, "{:?}", u1[last_drive]);
     let after = &u1[last_drive + 1..];
     assert!(
         !after.is_empty() && after.iter().all(|w| w.0 == 32768 && w.1 > 0),
