@@ -84,7 +84,8 @@ fn hold_safe(plant: &Plant) -> String {
 
 #[cfg(feature = "comedi")]
 fn comedi_safe(dev: &std::path::Path, rig: &std::path::Path) -> Result<(), String> {
-    let text = std::fs::read_to_string(rig).map_err(|e| format!("{}: {e}", rig.display()))?;
+    let text = model::files::read_bounded_string(rig, model::files::MAX_CONFIG_BYTES, "rig file")
+        .map_err(|e| e.to_string())?;
     let io = crate::io::comedi::IoConfig::from_rig_toml(&text, rig).map_err(|e| e.to_string())?;
     crate::io::comedi::open(dev, &io)
         .map(drop)
