@@ -262,7 +262,7 @@ fn grid_and_point_problems_are_named() {
 fn period_and_limits_are_checked() {
     let mut a = sample_artifact();
     a.ts = 0.0;
-    assert!(rejected(&a).contains("ts = 0 s"));
+    assert!(rejected(&a).contains("ts = 0.0 s"));
     let mut a = sample_artifact();
     a.ts = f64::NAN;
     assert!(rejected(&a).contains("ts = NaN s"));

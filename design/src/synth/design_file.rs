@@ -2,7 +2,7 @@
 //! [`Design`] that can only hold sensible values.
 //!
 //! ```toml
-//! ts = 0.001                  # sampling period, s
+//! ts = 0.001                  # sampling period, s: 1e-5 ..= 1 (what rtd runs)
 //! integral = true             # integral action of §19.5 on/off
 //! [weights]                   # scalars, or one value per joint (r: per input)
 //! q_p = 1.0e4
@@ -18,6 +18,7 @@
 //! [[schedule.axes]]
 //! var = "theta_b2"            # theta_b1, theta_b2 or payload
 //! grid = [-2.0, -1.0, 0.0, 1.0, 2.0]   # or: min = -2.0, max = 2.0, points = 5
+//!                             # ≤ 1000 points an axis, ≤ 1024 in all
 //! [limits]
 //! u_max = 10.0                # V (u_min defaults to −u_max); joint_min/max, rate_max, y_min/y_max
 //! [goals]                     # read by `design evaluate`
@@ -25,6 +26,7 @@
 //! ```
 
 use super::SynthError;
+use ctl::validate::{MAX_GRID_POINTS, TS_MAX, TS_MIN};
 use ctl::{Axis, AxisVar};
 use serde::Deserialize;
 use std::path::Path;
@@ -204,16 +206,19 @@ pub const DEFAULT_TS: f64 = 1e-3;
 pub const DEFAULT_Q_W: f64 = 1.0;
 /// Default random-walk intensity of an input disturbance, V² per sample.
 pub const DEFAULT_Q_D: f64 = 1.0e-6;
-/// Most points `min`/`max`/`points` may ask of one schedule axis (each is an LQG synthesis).
+/// Most points of one schedule axis, by `grid = [...]` or `min`/`max`/`points` (each is an LQG
+/// synthesis); all axes together are bounded by [`ctl::validate::MAX_GRID_POINTS`].
 pub const MAX_AXIS_POINTS: usize = 1000;
 
 impl Design {
     /// Reads and validates a design file.
     pub fn load(path: &Path) -> Result<Design, SynthError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SynthError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text =
+            model::files::read_bounded_string(path, model::files::MAX_CONFIG_BYTES, "design file")
+                .map_err(|e| SynthError::Io {
+                    path: path.display().to_string(),
+                    message: e.detail(),
+                })?;
         Design::parse(&text, &path.display().to_string())
     }
 
@@ -221,15 +226,16 @@ impl Design {
     pub fn parse(text: &str, path: &str) -> Result<Design, SynthError> {
         let raw: RawDesign = toml::from_str(text).map_err(|e| SynthError::Parse {
             path: path.to_string(),
-            message: e.to_string(),
+            message: model::files::toml_error(&e, text),
         })?;
         let ts = raw.ts.unwrap_or(DEFAULT_TS);
-        if !(ts.is_finite() && ts > 0.0 && ts <= 1.0) {
+        // The artifact's bound (what rtd runs), so that design never writes what rtd refuses.
+        if !(ts.is_finite() && (TS_MIN..=TS_MAX).contains(&ts)) {
             return Err(SynthError::field(
                 path,
                 "ts",
-                ts,
-                "a sampling period in (0, 1] s",
+                format!("{ts:?}"),
+                format!("a sampling period in [{TS_MIN}, {TS_MAX}] s"),
             ));
         }
         let w = raw.weights;
@@ -398,7 +404,15 @@ fn parse_axes(raw: Vec<RawAxis>, path: &str) -> Result<Vec<Axis>, SynthError> {
             ));
         }
         let grid = match (a.grid, a.min, a.max, a.points) {
-            (Some(g), None, None, None) => g,
+            (Some(g), None, None, None) if g.len() <= MAX_AXIS_POINTS => g,
+            (Some(g), None, None, None) => {
+                return Err(SynthError::field(
+                    path,
+                    format!("{field}.grid"),
+                    format!("{} values", g.len()),
+                    format!("at most {MAX_AXIS_POINTS} grid values"),
+                ));
+            }
             (None, Some(lo), Some(hi), Some(n)) => {
                 // The bound on points keeps `points = 1e15` from allocating the grid before
                 // anything else is checked (a `design_config` fuzz-check input; RELIABILITY.md).
@@ -447,6 +461,17 @@ fn parse_axes(raw: Vec<RawAxis>, path: &str) -> Result<Vec<Axis>, SynthError> {
             ));
         }
         axes.push(Axis { var, grid });
+    }
+    // Each grid point is an LQG synthesis (and the certificate checks the midpoints too): the
+    // product is bounded, with checked arithmetic, before anything is synthesised.
+    if ctl::validate::grid_points(axes.iter().map(|a| a.grid.len())).is_none() {
+        let shape: Vec<String> = axes.iter().map(|a| a.grid.len().to_string()).collect();
+        return Err(SynthError::field(
+            path,
+            "schedule.axes",
+            format!("a {} grid", shape.join(" × ")),
+            format!("at most {MAX_GRID_POINTS} grid points in all"),
+        ));
     }
     Ok(axes)
 }
