@@ -115,11 +115,22 @@ pub struct Outside {
     pub source: &'static str,
 }
 
+/// (name, the limits' lower and upper values, the envelope's lower and upper values, where the
+/// rig sets it).
+type RangePair<'a> = (
+    &'a str,
+    &'a [f64],
+    &'a [f64],
+    &'a [f64],
+    &'a [f64],
+    &'static str,
+);
+
 /// The first limit of `l` outside `env`, entry by entry: input, joint and measurement ranges
 /// must lie inside the rig's, rates below the rig's.
 pub fn limits_outside(l: &Limits, env: &Envelope) -> Option<Outside> {
     let zero = vec![0.0; env.rate_max.len()];
-    let pairs: [(&str, &[f64], &[f64], &[f64], &[f64], &'static str); 4] = [
+    let pairs: [RangePair; 4] = [
         (
             "u",
             &l.u_min,

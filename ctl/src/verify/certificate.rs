@@ -174,7 +174,7 @@ pub fn recertify(a: &Artifact) -> Result<Recertified, CtlError> {
         let rho = m
             .rho()
             .ok_or_else(|| refused(format!("eigenvalues at point {} did not converge", label())))?;
-        if !(rho < 1.0) {
+        if rho.is_nan() || rho >= 1.0 {
             return Err(refused(format!(
                 "unstable closed loop at point {}: recomputed rho = {rho:.6} (declared {})",
                 label(),
@@ -240,7 +240,7 @@ pub fn recertify(a: &Artifact) -> Result<Recertified, CtlError> {
                 point_label(a, &at)
             ))
         })?;
-        if !(rho < 1.0) {
+        if rho.is_nan() || rho >= 1.0 {
             return Err(refused(format!(
                 "unstable closed loop at midpoint {}: recomputed rho = {rho:.6} (declared worst {})",
                 point_label(a, &at),

@@ -118,7 +118,7 @@ fn per_joint(
                 file,
                 field,
                 format!("{} values", xs.len()),
-                &format!("one number, or one per joint ({n})"),
+                format!("one number, or one per joint ({n})"),
             ));
         }
     };
@@ -185,9 +185,9 @@ pub(super) fn build(
         if m >= -j.range[0] || m >= j.range[1] {
             return Err(ModelError::field(
                 file,
-                &format!("safety.reference_margin[{k}]"),
+                format!("safety.reference_margin[{k}]"),
                 m,
-                &format!(
+                format!(
                     "a margin that leaves 0 rad inside joint {} range [{}, {}]",
                     k + 1,
                     j.range[0],

@@ -113,7 +113,7 @@ fn a_fault_latches_and_every_start_is_held_until_the_operator_resets() {
     }
 
     // The operator's reset names what it cleared; then the rig runs again.
-    let r = reset(&hold, &rig);
+    let r = reset(&hold, rig);
     let said = String::from_utf8_lossy(&r.stdout);
     assert!(r.status.success(), "{said}{}", stderr(&r));
     assert!(
@@ -128,7 +128,7 @@ fn a_fault_latches_and_every_start_is_held_until_the_operator_resets() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("rtd: safe after 200 cycles"), "{err}");
     // A second reset has nothing to clear.
-    let r = reset(&hold, &rig);
+    let r = reset(&hold, rig);
     assert!(r.status.success());
     assert!(String::from_utf8_lossy(&r.stdout).contains("not latched"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -159,7 +159,7 @@ fn a_sigkilled_run_leaves_the_next_start_held() {
         "{err}"
     );
     assert!(!err.contains("open I/O backend"), "{err}");
-    let r = reset(&ctl, &rig);
+    let r = reset(&ctl, rig);
     assert!(
         String::from_utf8_lossy(&r.stdout).contains("cleared the latch of unclean end"),
         "{}",

@@ -37,12 +37,12 @@ fn a_second_rtd_on_the_same_rig_is_refused_before_opening_the_backend() {
         "refused before step 2: {err}"
     );
     // The refused start did not disturb the owner's state either.
-    assert!(reset(&ctl, &rig).status.code() == Some(5));
+    assert!(reset(&ctl, rig).status.code() == Some(5));
     // Killed, the owner's lock is gone with it (its unclean end holds the rig: reset it).
     let mut first = first;
     first.child.0.kill().unwrap();
     first.child.0.wait().unwrap();
-    assert!(reset(&ctl, &rig).status.success());
+    assert!(reset(&ctl, rig).status.success());
     let out = rtd(&other, &["--fast", "--duration", "0.2", "--no-telemetry"])
         .output()
         .unwrap();
