@@ -362,3 +362,39 @@ fn shaper_clamps_and_rate_limits() {
     }
     assert_eq!(n, 150);
 }
+
+/// Issue 14: a move may not ask for more acceleration than the rig's `safety.accel_max`, and
+/// without its own limit it gets the rig's.
+#[test]
+fn a_move_beyond_the_rigs_acceleration_limit_is_refused_and_the_rigs_is_the_default() {
+    let a = ctl::testing::ArtifactBuilder::new(2, 1, 2, 1).build();
+    let mut env = model::load_rig(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../configs/rig1dof-horizontal.toml"
+    )))
+    .unwrap()
+    .envelope();
+    env.accel_max = vec![4.0];
+    let ctx = ctl::ReferenceContext::for_rig(&a, &env);
+    let e = ctl::Reference::parse("move:1.0,2.0,5.0", &ctx)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("exceeds the rig's 4 rad/s² (safety.accel_max)"),
+        "{e}"
+    );
+    ctl::Reference::parse("move:1.0,2.0,3.0", &ctx).unwrap();
+    // The default: a 2 rad move at the rig's 4 rad/s² never accelerates faster than that.
+    let r = ctl::Reference::parse("move:2.0", &ctx).unwrap();
+    let h = 1e-3;
+    let at = |t: f64| {
+        let mut out = [0.0];
+        r.sample(t, &mut out);
+        out[0]
+    };
+    let v = |t: f64| (at(t + h) - at(t - h)) / (2.0 * h);
+    let peak = (1..4000)
+        .map(|k| ((v(k as f64 * h + h) - v(k as f64 * h - h)) / (2.0 * h)).abs())
+        .fold(0.0, f64::max);
+    assert!(peak <= 4.0 * 1.01 && peak > 2.0, "peak acceleration {peak}");
+}

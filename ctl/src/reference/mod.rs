@@ -80,6 +80,15 @@ impl ReferenceContext {
             read_file: read_to_string,
         }
     }
+
+    /// [`ReferenceContext::from_artifact`] on a rig: moves are limited to the rig's
+    /// `safety.accel_max` too, and a move asking for more is refused naming it.
+    pub fn for_rig(a: &Artifact, env: &model::config::Envelope) -> Self {
+        ReferenceContext {
+            accel_max: Some(env.accel_max.clone()),
+            ..Self::from_artifact(a)
+        }
+    }
 }
 
 /// One joint's reference: segments sorted by start time.

@@ -126,9 +126,18 @@ impl P<'_> {
                     Some(a) => self.positive("move velocity limit", a)?,
                     None => vmax,
                 };
-                let amax = match args.get(2) {
-                    Some(a) => Some(self.positive("move acceleration limit", a)?),
-                    None => amax,
+                let amax = match (args.get(2), amax) {
+                    (Some(a), Some(limit)) => {
+                        let a = self.positive("move acceleration limit", a)?;
+                        if a > limit {
+                            return Err(self.err(format!(
+                                "move acceleration limit {a} rad/s² exceeds the rig's {limit} rad/s² (safety.accel_max)"
+                            )));
+                        }
+                        Some(a)
+                    }
+                    (Some(a), None) => Some(self.positive("move acceleration limit", a)?),
+                    (None, limit) => limit,
                 };
                 Shape::Move { target, vmax, amax }
             }

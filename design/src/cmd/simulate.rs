@@ -92,7 +92,10 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
         rig = rig.with_friction(matches!(f, OnOff::On));
     }
     let art = ctl::load(&args.controller)?;
-    let reference = Reference::parse(&args.reference, &ReferenceContext::from_artifact(&art))?;
+    let reference = Reference::parse(
+        &args.reference,
+        &ReferenceContext::for_rig(&art, &rig.envelope()),
+    )?;
     let mut spec = SimSpec::new(args.duration, args.seed);
     spec.plant_payload = args.plant_payload;
     spec.controller_payload = args

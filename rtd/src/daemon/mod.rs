@@ -209,7 +209,7 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let mut steps = Vec::new();
     // 1. The controller, before anything touches an actuator.
     let (art, verified, rig) = trust::load_verified(opts)?;
-    let ctx = ctl::ReferenceContext::from_artifact(&art);
+    let ctx = ctl::ReferenceContext::for_rig(&art, &rig.envelope());
     let reference =
         ctl::Reference::parse(&opts.reference, &ctx).map_err(|source| DaemonError::Reference {
             spec: model::files::cut(&opts.reference, model::files::QUOTE_CHARS).into_owned(),
