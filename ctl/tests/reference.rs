@@ -384,8 +384,8 @@ fn a_move_beyond_the_rigs_acceleration_limit_is_refused_and_the_rigs_is_the_defa
         "{e}"
     );
     ctl::Reference::parse("move:1.0,2.0,3.0", &ctx).unwrap();
-    // The default: a 2 rad move at the rig's 4 rad/s² never accelerates faster than that.
-    let r = ctl::Reference::parse("move:2.0", &ctx).unwrap();
+    // The default: a 2 rad move allowed 10 rad/s reaches the rig's 4 rad/s², never more.
+    let r = ctl::Reference::parse("move:2.0,10.0", &ctx).unwrap();
     let h = 1e-3;
     let at = |t: f64| {
         let mut out = [0.0];
@@ -396,5 +396,5 @@ fn a_move_beyond_the_rigs_acceleration_limit_is_refused_and_the_rigs_is_the_defa
     let peak = (1..4000)
         .map(|k| ((v(k as f64 * h + h) - v(k as f64 * h - h)) / (2.0 * h)).abs())
         .fold(0.0, f64::max);
-    assert!(peak <= 4.0 * 1.01 && peak > 2.0, "peak acceleration {peak}");
+    assert!(peak <= 4.0 * 1.01 && peak > 3.5, "peak acceleration {peak}");
 }

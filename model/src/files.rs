@@ -287,7 +287,24 @@ pub fn toml_error(e: &toml::de::Error, text: &str) -> String {
     match e.span() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
-            format!("TOML parse error at line {line}, column {column}: {message}")
+            // The key of that line names the field; only a plain TOML key is quoted, never a
+            // value or anything of a line that is not `key = …`.
+            let key = text
+                .lines()
+                .nth(line - 1)
+                .and_then(|l| l.split_once('='))
+                .map(|(k, _)| k.trim())
+                .filter(|k| {
+                    (1..=64).contains(&k.len())
+                        && k.bytes()
+                            .all(|b| b.is_ascii_alphanumeric() || b"_-.".contains(&b))
+                });
+            match key {
+                Some(k) => format!(
+                    "TOML parse error at line {line}, column {column} (key `{k}`): {message}"
+                ),
+                None => format!("TOML parse error at line {line}, column {column}: {message}"),
+            }
         }
         None => format!("TOML parse error: {message}"),
     }

@@ -114,7 +114,7 @@ fn a_good_controller_gets_as_far_as_the_backend_and_runs_on_the_simulated_rig() 
 
 #[test]
 fn a_controller_for_another_rig_is_refused_by_identity_and_under_the_override_by_dimension() {
-    let b = ctl::testing::ArtifactBuilder::new(4, 1, 17, 1)
+    let b = ctl::testing::ArtifactBuilder::new(4, 1, 5, 1)
         .integral(false)
         .ts(1e-3);
     let path = tmp("wrongdims.bin");
@@ -128,7 +128,7 @@ fn a_controller_for_another_rig_is_refused_by_identity_and_under_the_override_by
     let (code, err) = rtd_with(&path, &rig(), &["--foreign-controller"]);
     assert_eq!(code, 1);
     assert!(
-        err.contains("the controller has 17 measurements, the rig 4"),
+        err.contains("the controller has 5 measurements, the rig 4"),
         "{err}"
     );
 }
