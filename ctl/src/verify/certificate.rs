@@ -10,7 +10,7 @@
 //! with 1, not with the declared certificate.)
 
 use super::closed_loop::{ControllerMatrices, assemble, spectral_radius};
-use crate::artifact::{Artifact, GridPoint, Mat};
+use crate::artifact::{Artifact, Axis, GridPoint, Mat};
 use crate::error::CtlError;
 use crate::validate::point_label;
 use nalgebra::DMatrix;
@@ -146,7 +146,7 @@ pub fn point_rho(pt: &GridPoint, np: usize, c: usize) -> Option<f64> {
 }
 
 /// All multi-indices of a grid of this shape, row-major (the last index fastest).
-fn multi_indices(shape: &[usize]) -> impl Iterator<Item = Vec<usize>> + '_ {
+pub fn grid_indices(shape: &[usize]) -> impl Iterator<Item = Vec<usize>> + '_ {
     let total: usize = shape.iter().product();
     (0..total).map(move |mut i| {
         let mut idx = vec![0; shape.len()];
@@ -156,6 +156,57 @@ fn multi_indices(shape: &[usize]) -> impl Iterator<Item = Vec<usize>> + '_ {
         }
         idx
     })
+}
+
+/// A point between grid points where the schedule is certified too.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Midpoint {
+    /// The value of each axis there.
+    pub at: Vec<f64>,
+    /// The grid points (row-major flat index) and weights of the runtime's multilinear
+    /// interpolation there: ½ along every axis on which it lies between two grid values.
+    pub corners: Vec<(usize, f64)>,
+}
+
+/// The midpoints of a schedule: the points of the grid refined once along each axis (edge
+/// midpoints and cell centres) that are not grid points, (2N₁−1)(2N₂−1)… − N₁N₂… of them, in
+/// row-major order of the refined grid. `design`'s certificate and [`recertify`] both check these.
+pub fn midpoints(axes: &[Axis]) -> Vec<Midpoint> {
+    let shape: Vec<usize> = axes.iter().map(|ax| ax.grid.len()).collect();
+    let fine: Vec<usize> = shape.iter().map(|&k| 2 * k - 1).collect();
+    grid_indices(&fine)
+        .filter(|f| f.iter().any(|i| i % 2 == 1))
+        .map(|f| {
+            let odd: Vec<usize> = (0..f.len()).filter(|&k| f[k] % 2 == 1).collect();
+            let w = 0.5f64.powi(odd.len() as i32);
+            let corners = (0..(1usize << odd.len()))
+                .map(|bits| {
+                    let flat = f.iter().enumerate().fold(0, |acc, (k, &i)| {
+                        // The first odd axis is the most significant bit: corners in
+                        // row-major order of the cell (lower neighbour first on every axis).
+                        let up = odd
+                            .iter()
+                            .position(|&o| o == k)
+                            .is_some_and(|b| bits >> (odd.len() - 1 - b) & 1 == 1);
+                        acc * shape[k] + i / 2 + usize::from(up)
+                    });
+                    (flat, w)
+                })
+                .collect();
+            let at = f
+                .iter()
+                .zip(axes)
+                .map(|(&i, ax)| {
+                    if i % 2 == 0 {
+                        ax.grid[i / 2]
+                    } else {
+                        0.5 * (ax.grid[i / 2] + ax.grid[i / 2 + 1])
+                    }
+                })
+                .collect();
+            Midpoint { at, corners }
+        })
+        .collect()
 }
 
 /// Recompute the certificate of a validated artifact ([`crate::validate()`] first: dimensions
@@ -200,40 +251,17 @@ pub fn recertify(a: &Artifact) -> Result<Recertified, CtlError> {
             a.worst_rho
         )));
     }
-    let shape: Vec<usize> = a.axes.iter().map(|ax| ax.grid.len()).collect();
-    let fine: Vec<usize> = shape.iter().map(|&k| 2 * k - 1).collect();
     let mut midpoint_rho = 0.0f64;
     let mut worst_is_midpoint = false;
     let mut checked = a.points.len();
-    for f in multi_indices(&fine).filter(|f| f.iter().any(|i| i % 2 == 1)) {
-        // Corners: along odd refined coordinates both neighbours with weight ½.
-        let odd: Vec<usize> = (0..f.len()).filter(|&k| f[k] % 2 == 1).collect();
+    for Midpoint { at, corners } in midpoints(&a.axes) {
         let mut sum: Option<PointMatrices> = None;
-        let w = 0.5f64.powi(odd.len() as i32);
-        for bits in 0..(1usize << odd.len()) {
-            let flat = f.iter().enumerate().fold(0, |acc, (k, &i)| {
-                let up = odd
-                    .iter()
-                    .position(|&o| o == k)
-                    .is_some_and(|b| bits >> b & 1 == 1);
-                acc * shape[k] + i / 2 + usize::from(up)
-            });
+        for (flat, w) in corners {
             match &mut sum {
                 None => sum = Some(mats[flat].scaled(w)),
                 Some(s) => s.scaled_add(&mats[flat], w),
             }
         }
-        let at: Vec<f64> = f
-            .iter()
-            .zip(&a.axes)
-            .map(|(&i, ax)| {
-                if i % 2 == 0 {
-                    ax.grid[i / 2]
-                } else {
-                    0.5 * (ax.grid[i / 2] + ax.grid[i / 2 + 1])
-                }
-            })
-            .collect();
         let rho = sum.and_then(|s| s.rho()).ok_or_else(|| {
             refused(format!(
                 "eigenvalues at midpoint {} did not converge",
@@ -263,4 +291,40 @@ pub fn recertify(a: &Artifact) -> Result<Recertified, CtlError> {
         worst_is_midpoint,
         checked,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::artifact::AxisVar;
+
+    #[test]
+    fn midpoints_are_the_refined_grid_less_the_grid_with_their_cells_corners() {
+        let axes = [
+            Axis {
+                var: AxisVar::Theta2,
+                grid: vec![-1.0, 1.0],
+            },
+            Axis {
+                var: AxisVar::Payload,
+                grid: vec![0.0, 0.1, 0.3],
+            },
+        ];
+        let m = midpoints(&axes);
+        assert_eq!(m.len(), 3 * 5 - 2 * 3);
+        // Edge midpoint between (θ=-1, 0.1) and (θ=-1, 0.3): flat indices 1 and 2.
+        assert_eq!(m[1].at, vec![-1.0, 0.2]);
+        assert_eq!(m[1].corners, vec![(1, 0.5), (2, 0.5)]);
+        // Cell centre of the second cell: its four corners, lower first on each axis.
+        let centre = m.iter().find(|p| p.at == vec![0.0, 0.2]).unwrap();
+        assert_eq!(
+            centre.corners,
+            vec![(1, 0.25), (2, 0.25), (4, 0.25), (5, 0.25)]
+        );
+        // Weights sum to one everywhere.
+        for p in &m {
+            let w: f64 = p.corners.iter().map(|c| c.1).sum();
+            assert_eq!(w, 1.0, "{p:?}");
+        }
+    }
 }

@@ -51,21 +51,7 @@ pub fn label(axes: &[Axis], at: &[f64]) -> String {
 
 /// All multi-indices of a grid of the given shape, row-major.
 fn multi_indices(shape: &[usize]) -> Vec<Vec<usize>> {
-    let total: usize = shape.iter().product();
-    (0..total)
-        .map(|mut i| {
-            let mut idx = vec![0; shape.len()];
-            for k in (0..shape.len()).rev() {
-                idx[k] = i % shape[k];
-                i /= shape[k];
-            }
-            idx
-        })
-        .collect()
-}
-
-fn flat(shape: &[usize], idx: &[usize]) -> usize {
-    idx.iter().zip(shape).fold(0, |acc, (i, n)| acc * n + i)
+    ctl::verify::certificate::grid_indices(shape).collect()
 }
 
 /// Designs every grid point (in parallel) and certifies the schedule. `plant(at)` gives the
@@ -131,50 +117,13 @@ where
     F: Fn(&[f64]) -> Result<PlantPoint, SynthError> + Sync,
 {
     let shape: Vec<usize> = axes.iter().map(|a| a.grid.len()).collect();
-    let fine: Vec<usize> = shape.iter().map(|&n| 2 * n - 1).collect();
-    // Midpoints: refined indices with at least one odd coordinate.
-    let mids: Vec<Vec<usize>> = multi_indices(&fine)
-        .into_iter()
-        .filter(|f| f.iter().any(|i| i % 2 == 1))
-        .collect();
+    // The same midpoints, with the same interpolation corners, that `rtd` re-certifies.
+    let mids = ctl::verify::certificate::midpoints(axes);
     let mid_rho: Vec<(Vec<f64>, f64)> = mids
         .par_iter()
-        .map(|f| {
-            let at: Vec<f64> = f
-                .iter()
-                .zip(axes)
-                .map(|(&i, a)| {
-                    if i % 2 == 0 {
-                        a.grid[i / 2]
-                    } else {
-                        0.5 * (a.grid[i / 2] + a.grid[i / 2 + 1])
-                    }
-                })
-                .collect();
-            // Corners of the cell: along odd coordinates both neighbours, weight ½ each.
-            let mut corners: Vec<(Vec<usize>, f64)> = vec![(Vec::new(), 1.0)];
-            for &i in f {
-                let choices: Vec<(usize, f64)> = if i % 2 == 0 {
-                    vec![(i / 2, 1.0)]
-                } else {
-                    vec![(i / 2, 0.5), (i / 2 + 1, 0.5)]
-                };
-                corners = corners
-                    .into_iter()
-                    .flat_map(|(idx, w)| {
-                        choices.iter().map(move |&(c, cw)| {
-                            let mut idx = idx.clone();
-                            idx.push(c);
-                            (idx, w * cw)
-                        })
-                    })
-                    .collect();
-            }
-            let corners: Vec<(usize, f64)> = corners
-                .iter()
-                .map(|(idx, w)| (flat(&shape, idx), *w))
-                .collect();
-            let k = interpolate(points, &corners);
+        .map(|ctl::verify::certificate::Midpoint { at, corners }| {
+            let at = at.clone();
+            let k = interpolate(points, corners);
             let p = plant(&at)?;
             let rho = closed_loop_matrix(&p.a_d, &p.b_d, &p.c_m, &k)
                 .and_then(|cl| spectral_radius(&cl))
