@@ -18,13 +18,33 @@ struct Counting;
 
 static ARMED: AtomicBool = AtomicBool::new(false);
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+/// Where the first counted allocation came from (and on which thread), for the failure message:
+/// this test once counted 2 allocations in a loaded CI run and never again in 25 runs, so a
+/// failure must say where they were made.
+static FIRST: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Counts an allocation made while armed; the first one's backtrace is kept (disarmed while it
+/// is taken, so that its own allocations are not counted).
+fn count() {
+    if ARMED.swap(false, Ordering::SeqCst) {
+        if ALLOCS.fetch_add(1, Ordering::SeqCst) == 0 {
+            let here = format!(
+                "thread {:?}\n{}",
+                std::thread::current().name(),
+                std::backtrace::Backtrace::force_capture()
+            );
+            if let Ok(mut f) = FIRST.try_lock() {
+                *f = Some(here);
+            }
+        }
+        ARMED.store(true, Ordering::SeqCst);
+    }
+}
 
 // SAFETY: forwards to the system allocator; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
+        count();
         // SAFETY: the caller's layout, forwarded.
         unsafe { System.alloc(layout) }
     }
@@ -33,9 +53,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
+        count();
         // SAFETY: forwarded.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -70,6 +88,9 @@ fn read_write_and_write_safe_allocate_nothing() {
     assert_eq!(
         ALLOCS.load(Ordering::SeqCst),
         0,
-        "allocations in the real-time path"
+        "allocations in the real-time path; the first at {}",
+        FIRST
+            .lock()
+            .map_or(String::new(), |f| f.clone().unwrap_or_default())
     );
 }
