@@ -127,6 +127,12 @@ impl Runner {
         &self.r
     }
 
+    /// The reference of the latest step before the shaper (range and rate limits), one position
+    /// per joint: what was asked for, against which a step's response is judged.
+    pub fn reference_unshaped(&self) -> &[f64] {
+        &self.r_raw
+    }
+
     pub fn controller(&self) -> &Controller {
         &self.ctl
     }
