@@ -70,7 +70,7 @@ fn case(name: &'static str, d: (usize, usize, usize, usize), axes: &[(AxisVar, &
 /// Flops of one step with re-interpolation: every corner of the 2^k cell is reduced with a lerp
 /// (3 flops per value), plus the matrix-vector products of the step.
 fn flops(d: Dims, axes: usize, pack_len: usize) -> usize {
-    let Dims { n, m, p, c, cz } = d;
+    let Dims { n, m, p, c, cz, .. } = d;
     let interp = ((1 << axes) - 1) * 3 * pack_len;
     let data_update = n + p + 2 * p * n + 2 * n * p;
     let feed_forward = 2 * c * n + 2 * n * c + 2 * m * c;
@@ -82,8 +82,20 @@ fn flops(d: Dims, axes: usize, pack_len: usize) -> usize {
 }
 
 fn pack_len(d: Dims) -> usize {
-    let Dims { n, m, p, c, cz } = d;
-    n * n + n * m + p * n + 2 * c * n + n * p + m * n + m * cz + n * c + m * c + n + m + p
+    let Dims { n, m, p, c, cz, k } = d;
+    n * n
+        + n * m
+        + p * n
+        + 2 * c * n
+        + n * p
+        + m * n
+        + m * cz
+        + n * c
+        + m * c
+        + (n + m) * k * c
+        + n
+        + m
+        + p
 }
 
 /// Median time per call of `f` over several batches, ns.

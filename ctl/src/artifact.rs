@@ -112,6 +112,12 @@ pub struct GridPoint {
     /// x_ref = x0 + n_x·(r − r0), u_ref = u0 + n_u·(r − r0), with r0 = c_p·x0 (n×c and m×c).
     pub n_x: Mat,
     pub n_u: Mat,
+    /// Model feedforward of a planned reference's derivatives r′, r″, … r⁽ᴷ⁾ (K = `ff_x.cols / c`,
+    /// 0 for none): x_ref += ff_x·[r′; r″; …], u_ref += ff_u·[r′; r″; …], where the stacked vector
+    /// holds all joints' first derivatives, then all second ones, … (n×K·c and m×K·c). The terms
+    /// are those of [`crate::verify::feedforward`], recomputed and compared at load.
+    pub ff_x: Mat,
+    pub ff_u: Mat,
     /// Spectral radius of the closed loop (plant, estimator and feedback) at this point.
     pub rho: f64,
 }

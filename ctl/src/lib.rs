@@ -9,6 +9,8 @@
 //!   integral action with anti-windup, time update, schedule interpolation);
 //! - [`payload`]: the online payload estimator that drives the schedule's payload axis;
 //! - [`reference`]: reference signals, their spec grammar and the [`ReferenceShaper`];
+//! - [`feedforward`]: static map, model feedforward or input shaping of the reference, and the
+//!   planner's check that a move fits the inputs;
 //! - [`guard`]: the guards that do not trust the controller (reference margin, following error,
 //!   divergence) and their parameters [`GuardLimits`], run by [`Runner`];
 //! - [`run`]: the run CSV that `design simulate` and `rtd-log` write and `design evaluate`/`plot`
@@ -30,6 +32,7 @@
 
 pub mod artifact;
 pub mod error;
+pub mod feedforward;
 pub mod format;
 pub mod guard;
 pub mod payload;
@@ -45,6 +48,7 @@ pub use artifact::{
     Artifact, Axis, AxisVar, GridPoint, Limits, Mat, PayloadEstimation, Provenance, Signal,
 };
 pub use error::CtlError;
+pub use feedforward::Feedforward;
 pub use format::{FORMAT_VERSION, HEADER_LEN, MAGIC, from_bytes, load, save, to_bytes};
 pub use guard::GuardLimits;
 pub use reference::{Reference, ReferenceContext, ReferenceShaper};

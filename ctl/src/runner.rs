@@ -1,10 +1,12 @@
-//! The controller as a rig sees it each sample: the reference sampled at the controller's time,
-//! shaped by the joint range (less the guards' margin) and rate limits, then the controller
-//! step, then the guards of [`crate::guard`] (following error, divergence), on by default with
+//! The controller as a rig sees it each sample: the reference sampled at the controller's time
+//! (with its derivatives for the model feedforward, or convolved with an input shaper: see
+//! [`Feedforward`]), shaped by the joint range (less the guards' margin) and rate limits, then
+//! the controller step, then the guards of [`crate::guard`] (following error, divergence), on by default with
 //! [`GuardLimits::defaults_for`]. `design simulate` and `rtd` both run exactly this
 //! (allocation-free after [`Runner::new`]), which is what makes a simulation and an experiment
 //! comparable.
 
+use crate::feedforward::{Feedforward, check_planned_input, closed_loop_modes, shaper_impulses};
 use crate::guard::{GuardLimits, Guards};
 use crate::runtime::SliceKind;
 use crate::{Artifact, Controller, CtlError, Fault, Reference, ReferenceShaper};
@@ -22,7 +24,17 @@ pub struct Runner {
     has_target: bool,
     r_raw: Vec<f64>,
     r: Vec<f64>,
+    feedforward: Feedforward,
+    /// The planned reference's derivatives (joints × the artifact's feedforward order).
+    derivs: Vec<f64>,
+    /// Input-shaper impulses (delay s, amplitude) for ZV/ZVD; one sample of the shaped
+    /// reference at a time in `r_tap`.
+    impulses: Vec<(f64, f64)>,
+    r_tap: Vec<f64>,
 }
+
+/// A shaped reference further than this from the plan (rad) is a clamp, not rounding.
+const SHAPED_TOLERANCE: f64 = 1e-12;
 
 impl Runner {
     pub fn new(a: &Artifact, reference: Reference) -> Result<Runner, CtlError> {
@@ -36,7 +48,8 @@ impl Runner {
         let ctl = Controller::new(a)?;
         let guards = GuardLimits::defaults_for(a);
         guards.check(a)?;
-        Ok(Runner {
+        let k = ctl.dims().k;
+        let runner = Runner {
             ctl,
             reference,
             shaper: ReferenceShaper::from_artifact(a),
@@ -46,7 +59,81 @@ impl Runner {
             has_target: false,
             r_raw: vec![0.0; nj],
             r: vec![0.0; nj],
-        })
+            feedforward: if k > 0 {
+                Feedforward::Model
+            } else {
+                Feedforward::Static
+            },
+            derivs: vec![0.0; nj * k],
+            impulses: vec![(0.0, 1.0)],
+            r_tap: vec![0.0; nj],
+        };
+        runner.check_plan()?;
+        check_planned_input(a, &runner.reference, k)?;
+        Ok(runner)
+    }
+
+    /// Chooses the feedforward (default: the model's when the artifact has one, else the static
+    /// map); an input shaper is designed here on the closed loop's lightly damped modes at the
+    /// controller's current scheduling point. Call it before [`Runner::start`]. Allocates.
+    pub fn set_feedforward(&mut self, f: Feedforward) -> Result<(), CtlError> {
+        if f == Feedforward::Model && self.ctl.dims().k == 0 {
+            return Err(CtlError::Invalid(
+                "this controller has no model feedforward (made before format version 5, or \
+                 by hand): use static, zv or zvd"
+                    .into(),
+            ));
+        }
+        self.impulses = match f {
+            Feedforward::Zv | Feedforward::Zvd => {
+                shaper_impulses(&closed_loop_modes(&self.ctl), f == Feedforward::Zvd)
+            }
+            _ => vec![(0.0, 1.0)],
+        };
+        self.feedforward = f;
+        Ok(())
+    }
+
+    /// The feedforward in use.
+    pub fn feedforward(&self) -> Feedforward {
+        self.feedforward
+    }
+
+    /// The input shaper's impulses (delay s, amplitude); one impulse at 0 without shaping.
+    pub fn shaper_impulses(&self) -> &[(f64, f64)] {
+        &self.impulses
+    }
+
+    /// A planned move (`move:`, `r2r:`) must end inside the shaped range: refused before it runs,
+    /// never clamped mid-flight (which would leave the feedforward planning another motion).
+    fn check_plan(&self) -> Result<(), CtlError> {
+        let Some(joints) = self.reference.joint_refs() else {
+            return Ok(());
+        };
+        let (lo, hi) = self.shaper.range();
+        let (flo, fhi) = self.shaper.fault_range();
+        for (j, jr) in joints.iter().enumerate() {
+            for s in &jr.segments {
+                let target = match s.shape {
+                    crate::reference::Shape::Move { target, .. }
+                    | crate::reference::Shape::R2r { target, .. } => target,
+                    _ => continue,
+                };
+                if target < lo[j] || target > hi[j] {
+                    return Err(CtlError::Invalid(format!(
+                        "the planned move of joint {} to {target} rad ends outside its reference \
+                         range [{}, {}] rad (joint range [{}, {}] rad less the guards' \
+                         reference_margin)",
+                        j + 1,
+                        lo[j],
+                        hi[j],
+                        flo[j],
+                        fhi[j]
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Replaces the guards' parameters (the reference margin included) after checking them
@@ -55,7 +142,12 @@ impl Runner {
     pub fn set_guards(&mut self, g: &GuardLimits) -> Result<(), CtlError> {
         let (lo, hi) = self.shaper.fault_range();
         g.check_range(lo, hi)?;
+        let old = self.shaper.clone();
         self.shaper.set_margin(&g.reference_margin);
+        if let Err(e) = self.check_plan() {
+            self.shaper = old;
+            return Err(e);
+        }
         self.guards = Guards::new(g.clone(), self.ctl.ts(), self.ctl.dims().m);
         Ok(())
     }
@@ -83,13 +175,38 @@ impl Runner {
     /// One sample at controller time `t` (s since start): measurements `y` → voltages `u`.
     /// A controller fault or a guard's trip writes 0 V to `u` and returns the fault.
     pub fn step(&mut self, t: f64, y: &[f64], u: &mut [f64]) -> Result<(), Fault> {
+        let model = self.feedforward == Feedforward::Model && !self.has_target;
         if self.has_target {
             self.r_raw.copy_from_slice(&self.target);
+        } else if model {
+            self.reference
+                .sample_plan(t, &mut self.r_raw, &mut self.derivs);
         } else {
-            self.reference.sample(t, &mut self.r_raw);
+            self.r_raw.fill(0.0);
+            for &(delay, amp) in &self.impulses {
+                self.reference.sample(t - delay, &mut self.r_tap);
+                for (r, tap) in self.r_raw.iter_mut().zip(&self.r_tap) {
+                    *r += amp * tap;
+                }
+            }
         }
+        let nj = self.r.len();
         self.shaper.shape(&self.r_raw, &mut self.r);
-        self.ctl.step(y, &self.r, u)?;
+        if model {
+            // Where the shaper changed the plan (a step's rate-limited ramp, a clamp, a start off
+            // the plan) there is no smooth motion to feed forward: the static map alone, as a
+            // ramp's jumps in velocity would only ring the arm.
+            for j in 0..nj {
+                if (self.r[j] - self.r_raw[j]).abs() > SHAPED_TOLERANCE {
+                    for k in 0..self.derivs.len() / nj.max(1) {
+                        self.derivs[k * nj + j] = 0.0;
+                    }
+                }
+            }
+            self.ctl.step_planned(y, &self.r, &self.derivs, u)?;
+        } else {
+            self.ctl.step(y, &self.r, u)?;
+        }
         let sat = self.ctl.saturation();
         match self.guards.check(&self.r, y, &self.joint_meas, sat) {
             Ok(()) => Ok(()),

@@ -121,6 +121,8 @@ impl ArtifactBuilder {
             y0: vec![0.0; p],
             n_x: Mat::zeros(n, c),
             n_u: Mat::zeros(m, c),
+            ff_x: Mat::zeros(n, 0),
+            ff_u: Mat::zeros(m, 0),
             rho: 0.5,
         }
     }

@@ -16,6 +16,8 @@ pub const MAX_STATES: usize = 64;
 pub const MAX_INPUTS: usize = 4;
 pub const MAX_MEASUREMENTS: usize = 16;
 pub const MAX_JOINTS: usize = 2;
+/// Derivatives of a planned reference the feedforward may use (the plans have at most 7).
+pub const MAX_FF_ORDER: usize = 8;
 
 /// The dimensions every grid point must agree on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,6 +32,8 @@ pub struct Dims {
     pub c: usize,
     /// Integral states: `c` with integral action, 0 without.
     pub cz: usize,
+    /// Derivatives of the reference in the model feedforward (0: the static map only).
+    pub k: usize,
 }
 
 impl Dims {
@@ -42,6 +46,10 @@ impl Dims {
             p: a.measurements.len(),
             c,
             cz: if a.integral { c } else { 0 },
+            k: match a.points.first() {
+                Some(pt) if c > 0 => pt.ff_x.cols / c,
+                _ => 0,
+            },
         }
     }
 }
@@ -159,6 +167,7 @@ fn check_header_fields(a: &Artifact, d: Dims) -> Result<(), CtlError> {
         ("inputs", d.m, MAX_INPUTS),
         ("measurements", d.p, MAX_MEASUREMENTS),
         ("joints", d.c, MAX_JOINTS),
+        ("feedforward derivatives", d.k, MAX_FF_ORDER),
     ] {
         if got > max {
             return Err(invalid(format!(
@@ -365,7 +374,7 @@ fn check_point(a: &Artifact, d: Dims, i: usize, pt: &GridPoint) -> Result<(), Ct
             )));
         }
     }
-    let Dims { n, m, p, c, cz } = d;
+    let Dims { n, m, p, c, cz, k } = d;
     let l = label.as_str();
     check_mat("a_d", l, &pt.a_d, n, n)?;
     check_mat("b_d", l, &pt.b_d, n, m)?;
@@ -376,6 +385,8 @@ fn check_point(a: &Artifact, d: Dims, i: usize, pt: &GridPoint) -> Result<(), Ct
     check_mat("k_z", l, &pt.k_z, m, cz)?;
     check_mat("n_x", l, &pt.n_x, n, c)?;
     check_mat("n_u", l, &pt.n_u, m, c)?;
+    check_mat("ff_x", l, &pt.ff_x, n, k * c)?;
+    check_mat("ff_u", l, &pt.ff_u, m, k * c)?;
     check_point_vec("x0", l, &pt.x0, n)?;
     check_point_vec("u0", l, &pt.u0, m)?;
     check_point_vec("y0", l, &pt.y0, p)?;

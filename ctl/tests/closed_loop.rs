@@ -61,6 +61,8 @@ fn di_artifact(d: &Di, ts: f64, u_lim: f64, x0: f64) -> Artifact {
         y0: vec![x0],
         n_x: Mat::from_rows(&[&[1.0], &[0.0]]),
         n_u: Mat::zeros(1, 1),
+        ff_x: Mat::zeros(2, 0),
+        ff_u: Mat::zeros(1, 0),
         rho: 0.99,
     };
     let mut a = ArtifactBuilder::new(2, 1, 1, 1)

@@ -102,8 +102,55 @@ fn random_point(rng: &mut Rng, n: usize, m: usize, p: usize, j: usize) -> GridPo
         y0: r(1, p, 0.1).data,
         n_x: r(n, j, 1.0),
         n_u: r(m, j, 0.5),
+        ff_x: r(n, 2 * j, 0.3),
+        ff_u: r(m, 2 * j, 0.2),
         rho: 0.7,
     }
+}
+
+/// (a′) The model feedforward adds ff_x·ṙ to x_ref and ff_u·ṙ to u_ref, by hand: K = 1,
+/// ff_x = [0; 1], ff_u = 0.1, ṙ = 0.4 on the controller of (a) at its first step.
+#[test]
+fn planned_step_equals_hand_computed_values() {
+    let a = ArtifactBuilder::new(2, 1, 2, 1)
+        .point(|_, pt| {
+            pt.a_d = Mat::from_rows(&[&[1.0, 0.1], &[0.0, 1.0]]);
+            pt.b_d = Mat::from_rows(&[&[0.005], &[0.1]]);
+            pt.c_m = Mat::scaled_identity(2, 1.0);
+            pt.c_c = Mat::scaled_identity(2, 1.0);
+            pt.k_c = Mat::from_rows(&[&[2.0, 0.5]]);
+            pt.k_z = Mat::from_rows(&[&[-0.3]]);
+            pt.x0 = vec![0.1, 0.0];
+            pt.u0 = vec![0.2];
+            pt.y0 = vec![0.1, 0.0];
+            pt.n_x = Mat::from_rows(&[&[1.0], &[0.0]]);
+            pt.n_u = Mat::from_rows(&[&[0.05]]);
+            pt.ff_x = Mat::from_rows(&[&[0.0], &[1.0]]);
+            pt.ff_u = Mat::from_rows(&[&[0.1]]);
+        })
+        .build();
+    let mut c = Controller::new(&a).unwrap();
+    assert_eq!(c.dims().k, 1);
+    let mut u = [0.0];
+    // x̂ = [0.3, 0.1]; x_ref = [0.5, 0.4], u_ref = 0.22 + 0.04 = 0.26;
+    // u = 0.26 − (2·(−0.2) + 0.5·(−0.3)) = 0.81.
+    c.step_planned(&[0.3, 0.1], &[0.5], &[0.4], &mut u).unwrap();
+    assert!(close(u[0], 0.81, 1e-14), "{}", u[0]);
+    // Without derivatives it is the static law of (a).
+    let mut c = Controller::new(&a).unwrap();
+    c.step(&[0.3, 0.1], &[0.5], &mut u).unwrap();
+    assert!(close(u[0], 0.57, 1e-14), "{}", u[0]);
+    // A wrong number of derivatives or a non-finite one is a fault with 0 V out.
+    assert!(
+        c.step_planned(&[0.3, 0.1], &[0.5], &[0.4, 0.0], &mut u)
+            .is_err()
+    );
+    assert_eq!(u, [0.0]);
+    assert!(
+        c.step_planned(&[0.3, 0.1], &[0.5], &[f64::NAN], &mut u)
+            .is_err()
+    );
+    assert_eq!(u, [0.0]);
 }
 
 /// (b) A schedule with the same controller at every point is bit for bit the fixed controller.
@@ -131,12 +178,13 @@ fn equal_gains_everywhere_behave_exactly_as_the_single_point_controller() {
     for k in 0..400 {
         let y: Vec<f64> = (0..p).map(|_| rng.uniform(-1.5, 1.5)).collect();
         let r = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+        let derivs: Vec<f64> = (0..4).map(|_| rng.uniform(-2.0, 2.0)).collect();
         if k % 7 == 0 {
             let kg = rng.uniform(-0.2, 0.9);
             cs.set_payload(kg).unwrap();
         }
-        cf.step(&y, &r, &mut uf).unwrap();
-        cs.step(&y, &r, &mut us).unwrap();
+        cf.step_planned(&y, &r, &derivs, &mut uf).unwrap();
+        cs.step_planned(&y, &r, &derivs, &mut us).unwrap();
         assert_eq!(uf.map(f64::to_bits), us.map(f64::to_bits), "step {k}");
         assert_eq!(cf.estimate(), cs.estimate());
         assert_eq!(cf.integral_next(), cs.integral_next());

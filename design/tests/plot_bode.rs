@@ -164,6 +164,8 @@ fn random_point(
         y0: vec![0.0; p],
         n_x: z(n, c),
         n_u: z(m, c),
+        ff_x: z(n, 0),
+        ff_u: z(m, 0),
         rho: 0.0,
     }
 }

@@ -107,6 +107,11 @@ pub struct Cli {
     #[arg(long, value_name = "SPEC", default_value = "hold")]
     pub reference: String,
 
+    /// How the reference is fed forward: model (the planned motion through the model's inverse;
+    /// the default when the controller has it), static, zv or zvd (input shaping).
+    #[arg(long, value_name = "MODE")]
+    pub feedforward: Option<ctl::Feedforward>,
+
     /// Do not create the iceoryx2 services.
     #[arg(long)]
     pub no_telemetry: bool,
@@ -292,6 +297,7 @@ impl Cli {
             seed: self.seed,
             plant_payload: self.plant_payload,
             foreign_controller: self.foreign_controller,
+            feedforward: self.feedforward,
             state_dir: self.dirs.state_dir(),
             lock_dir: self.dirs.lock_dir.clone(),
             rt: RtOptions {

@@ -18,6 +18,9 @@
 //!           | "move:" TARGET [ "," VMAX [ "," AMAX ] ]
 //!                                          minimum-jerk move; VMAX defaults to the artifact's
 //!                                          rate limit, AMAX to none (or the context's)
+//!           | "r2r:" TARGET "," DURATION   rest-to-rest move that lasts DURATION s (the septic
+//!                                          profile [`shape::R2R`]); refused if it would exceed
+//!                                          the rate or acceleration limit
 //! ```
 //!
 //! Angles are absolute (rad); the shaper clamps them to the joint range less a margin (10 % of
@@ -27,7 +30,11 @@
 //!
 //! Examples: `step:0.5`, `step:0.5@1`, `ramp:0.2`, `ramp:0.2,0.5`, `sine:0.3,0.5`,
 //! `square:0.3,0.2`, `move:0.5`, `move:0.5,0.4,2`, `seq:step:0.5@0;move:0@4`,
-//! `move:0.5|seq:hold;step:-0.3@2` (2DOF), `table:ref.csv`.
+//! `r2r:0.5,0.5@0.5`, `move:0.5|seq:hold;step:-0.3@2` (2DOF), `table:ref.csv`.
+//!
+//! Besides r(t), [`Reference::sample_plan`] gives its derivatives r′ … r⁽ᴷ⁾, which the model
+//! feedforward uses (exact for `move:`, `r2r:`, `ramp:` and `sine:`; the slope of a table's
+//! segment; zero for `step:` and `square:`, whose jumps no input can follow).
 //!
 //! The minimum-jerk move s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ over distance D peaks at velocity 15D/(8T)
 //! and acceleration 10D/(√3·T²); its duration is T = max(15D/(8·VMAX), √(10D/(√3·AMAX))).
@@ -37,7 +44,7 @@ pub mod shaper;
 pub mod spec;
 pub mod table;
 
-pub use shape::{Segment, Shape, min_jerk, min_jerk_duration};
+pub use shape::{Profile, Segment, Shape, min_jerk, min_jerk_duration, profile_derivative};
 pub use shaper::ReferenceShaper;
 pub use table::Table;
 
@@ -108,6 +115,15 @@ impl JointRef {
         }
     }
 
+    /// r′(t), r″(t), … into `out` (out[k − 1] is the k-th derivative).
+    pub fn derivatives(&self, t: f64, out: &mut [f64]) {
+        let k = self.segments.partition_point(|s| s.t0 <= t);
+        match k {
+            0 => out.fill(0.0),
+            _ => self.segments[k - 1].derivatives(t, out),
+        }
+    }
+
     /// When the joint's reference stops changing (∞ if it never does).
     pub fn end_time(&self) -> f64 {
         self.segments.last().map_or(0.0, |s| s.end_time())
@@ -163,6 +179,37 @@ impl Reference {
                 }
             }
             Source::Table(tab) => tab.sample(t, out),
+        }
+    }
+
+    /// r(t) into `pos` (one value per joint) and its derivatives into `derivs` (`k` orders,
+    /// order by order: all joints' r′, then all r″, …; `derivs.len()` = k · joints).
+    /// Allocation-free.
+    pub fn sample_plan(&self, t: f64, pos: &mut [f64], derivs: &mut [f64]) {
+        self.sample(t, pos);
+        let nj = self.joints();
+        derivs.fill(0.0);
+        if nj == 0 {
+            return;
+        }
+        let orders = derivs.len() / nj;
+        match &self.source {
+            Source::Joints(js) => {
+                // One joint's orders are strided by nj: gather them through a small buffer.
+                let mut buf = [0.0; crate::validate::MAX_FF_ORDER];
+                let k = orders.min(buf.len());
+                for (j, jr) in js.iter().enumerate() {
+                    jr.derivatives(t, &mut buf[..k]);
+                    for (o, &v) in buf[..k].iter().enumerate() {
+                        derivs[o * nj + j] = v;
+                    }
+                }
+            }
+            Source::Table(tab) => {
+                if orders > 0 {
+                    tab.slope(t, &mut derivs[..nj]);
+                }
+            }
         }
     }
 

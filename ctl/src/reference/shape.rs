@@ -21,6 +21,40 @@ pub enum Shape {
         vmax: f64,
         amax: Option<f64>,
     },
+    /// Rest-to-rest move to `target` in exactly `duration` s along [`R2R`]: velocity,
+    /// acceleration and jerk are zero at both ends.
+    R2r { target: f64, duration: f64 },
+}
+
+/// A rest-to-rest profile s(τ), τ ∈ [0, 1], s(0) = 0, s(1) = 1, as polynomial coefficients of
+/// τ⁰, τ¹, …
+pub type Profile = [f64; 8];
+
+/// The minimum-jerk quintic 10τ³ − 15τ⁴ + 6τ⁵ of `move:`.
+pub const MIN_JERK: Profile = [0.0, 0.0, 0.0, 10.0, -15.0, 6.0, 0.0, 0.0];
+
+/// The septic 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ of `r2r:`, zero up to the third derivative at both
+/// ends, so that the model feedforward's velocity, acceleration and jerk terms start and end
+/// without a jump. Peak velocity 35/16·D/T, peak acceleration [`R2R_PEAK_ACCEL`]·D/T².
+pub const R2R: Profile = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
+
+/// Peak of |s′(τ)| of [`R2R`] (at τ = ½).
+pub const R2R_PEAK_VEL: f64 = 35.0 / 16.0;
+
+/// Peak of |s″(τ)| of [`R2R`]: s″ = 420τ²(1−τ)²(1−2τ), largest at τ = ½ − √5/10.
+pub const R2R_PEAK_ACCEL: f64 = 7.513_188_404_399_293;
+
+/// The k-th derivative (k ≥ 0) of the profile `p` at τ.
+pub fn profile_derivative(p: &Profile, k: usize, tau: f64) -> f64 {
+    let mut acc = 0.0;
+    for i in (k..p.len()).rev() {
+        let mut f = 1.0;
+        for j in 0..k {
+            f *= (i - j) as f64;
+        }
+        acc = acc * tau + p[i] * f;
+    }
+    acc
 }
 
 /// A shape that starts at `t0` from the value `start`.
@@ -63,6 +97,7 @@ impl Segment {
     pub fn new(shape: Shape, t0: f64, start: f64) -> Segment {
         let duration = match shape {
             Shape::Move { target, vmax, amax } => min_jerk_duration(target - start, vmax, amax),
+            Shape::R2r { duration, .. } => duration,
             _ => 0.0,
         };
         Segment {
@@ -100,6 +135,56 @@ impl Segment {
             }
             Shape::Move { target, .. } if dt >= self.duration => target,
             Shape::Move { target, .. } => s + min_jerk(target - s, self.duration, dt).0,
+            Shape::R2r { target, .. } if dt >= self.duration => target,
+            Shape::R2r { target, duration } => {
+                s + (target - s) * profile_derivative(&R2R, 0, dt / duration)
+            }
+        }
+    }
+
+    /// The derivatives r′, r″, … of the segment at time t into `out` (out[k − 1] is the k-th),
+    /// one-sided at the ends of a move (zero before t0 and after the arrival), zero for a step
+    /// or a square wave, whose jumps the model feedforward cannot follow.
+    pub fn derivatives(&self, t: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        let dt = t - self.t0;
+        if dt < 0.0 {
+            return;
+        }
+        let profile = |p: &Profile, d: f64, dur: f64, out: &mut [f64]| {
+            if dt < dur {
+                let tau = dt / dur;
+                let mut scale = d;
+                for (k, o) in out.iter_mut().enumerate() {
+                    scale /= dur;
+                    *o = scale * profile_derivative(p, k + 1, tau);
+                }
+            }
+        };
+        match self.shape {
+            Shape::Hold | Shape::Step { .. } | Shape::Square { .. } => {}
+            Shape::Ramp { rate, target } => {
+                if let Some(o) = out.first_mut()
+                    && dt < self.end_time() - self.t0
+                {
+                    *o = match target {
+                        Some(g) => rate.abs().copysign(g - self.start),
+                        None => rate,
+                    };
+                }
+            }
+            Shape::Sine { amp, hz } => {
+                let w = 2.0 * PI * hz;
+                let mut scale = amp;
+                for (k, o) in out.iter_mut().enumerate() {
+                    scale *= w;
+                    *o = scale * (w * dt + (k + 1) as f64 * PI / 2.0).sin();
+                }
+            }
+            Shape::Move { target, .. } => {
+                profile(&MIN_JERK, target - self.start, self.duration, out)
+            }
+            Shape::R2r { target, duration } => profile(&R2R, target - self.start, duration, out),
         }
     }
 
@@ -107,7 +192,7 @@ impl Segment {
     pub fn end_time(&self) -> f64 {
         match self.shape {
             Shape::Hold | Shape::Step { .. } => self.t0,
-            Shape::Move { .. } => self.t0 + self.duration,
+            Shape::Move { .. } | Shape::R2r { .. } => self.t0 + self.duration,
             Shape::Ramp {
                 rate,
                 target: Some(g),

@@ -1,6 +1,6 @@
 //! The parser of reference spec strings (grammar in the module doc of [`super`]).
 
-use super::shape::{Segment, Shape};
+use super::shape::{R2R_PEAK_ACCEL, R2R_PEAK_VEL, Segment, Shape};
 use super::table::Table;
 use super::{JointRef, Reference, ReferenceContext, Source};
 use crate::error::CtlError;
@@ -141,6 +141,13 @@ impl P<'_> {
                 };
                 Shape::Move { target, vmax, amax }
             }
+            "r2r" => {
+                want(2, 2, "r2r:TARGET,DURATION")?;
+                Shape::R2r {
+                    target: self.num("r2r target", args[0])?,
+                    duration: self.positive("r2r duration", args[1])?,
+                }
+            }
             "" => return Err(self.err("empty segment".into())),
             "seq" | "table" => {
                 return Err(self.err(format!(
@@ -149,12 +156,50 @@ impl P<'_> {
             }
             other => {
                 return Err(self.err(format!(
-                    "unknown shape {:?} (expected hold, step, ramp, sine, square, move, seq or table)",
+                    "unknown shape {:?} (expected hold, step, ramp, sine, square, move, r2r, seq or table)",
                     model::files::cut(other, model::files::QUOTE_CHARS)
                 )));
             }
         };
         Ok((shape, t0))
+    }
+
+    /// A rest-to-rest move whose duration is given must fit the rate (and acceleration) limits:
+    /// refused before it runs, naming the limit and the shortest duration that fits.
+    fn check_plan(
+        &self,
+        seg: &Segment,
+        j: usize,
+        vmax: f64,
+        amax: Option<f64>,
+    ) -> Result<(), CtlError> {
+        let Shape::R2r { target, duration } = seg.shape else {
+            return Ok(());
+        };
+        let d = (target - seg.start).abs();
+        let v = R2R_PEAK_VEL * d / duration;
+        if v > vmax {
+            return Err(self.err(format!(
+                "r2r from {} to {target} rad in {duration} s peaks at {v:.3} rad/s, over joint {}'s \
+                 rate limit rate_max = {vmax} rad/s (it needs at least {:.3} s)",
+                seg.start,
+                j + 1,
+                R2R_PEAK_VEL * d / vmax
+            )));
+        }
+        if let Some(amax) = amax {
+            let a = R2R_PEAK_ACCEL * d / (duration * duration);
+            if a > amax {
+                return Err(self.err(format!(
+                    "r2r from {} to {target} rad in {duration} s peaks at {a:.3} rad/s², over joint \
+                     {}'s acceleration limit safety.accel_max = {amax} rad/s² (it needs at least {:.3} s)",
+                    seg.start,
+                    j + 1,
+                    (R2R_PEAK_ACCEL * d / amax).sqrt()
+                )));
+            }
+        }
+        Ok(())
     }
 
     fn joint(&self, text: &str, j: usize, ctx: &ReferenceContext) -> Result<JointRef, CtlError> {
@@ -204,7 +249,9 @@ impl P<'_> {
             if let Some(prev) = segments.last() {
                 value = prev.value(t0);
             }
-            segments.push(Segment::new(shape, t0, value));
+            let seg = Segment::new(shape, t0, value);
+            self.check_plan(&seg, j, vmax, amax)?;
+            segments.push(seg);
         }
         Ok(JointRef { initial, segments })
     }

@@ -121,6 +121,21 @@ impl Table {
         })
     }
 
+    /// The slope of the segment at t into `out` (one value per joint; 0 outside the table).
+    pub fn slope(&self, t: f64, out: &mut [f64]) {
+        let j = self.joints;
+        let n = self.times.len();
+        let k = self.times.partition_point(|&x| x <= t);
+        for (c, o) in out.iter_mut().enumerate().take(j) {
+            *o = if k == 0 || k >= n {
+                0.0
+            } else {
+                let (t0, t1) = (self.times[k - 1], self.times[k]);
+                (self.values[k * j + c] - self.values[(k - 1) * j + c]) / (t1 - t0)
+            };
+        }
+    }
+
     /// Linear interpolation at t into `out` (one value per joint).
     pub fn sample(&self, t: f64, out: &mut [f64]) {
         let j = self.joints;

@@ -19,7 +19,9 @@ impl Controller {
         self.initialised = true;
     }
 
-    pub(super) fn compute(&mut self, y: &[f64], r: &[f64]) {
+    /// `derivs`: the plan's derivatives for the model feedforward (c·K entries, order by order),
+    /// or empty for the static map alone.
+    pub(super) fn compute(&mut self, y: &[f64], r: &[f64], derivs: &[f64]) {
         let Controller {
             d,
             sched,
@@ -52,6 +54,7 @@ impl Controller {
         );
         let (k_est, k_c, k_z) = (part(&lay.k_est), part(&lay.k_c), part(&lay.k_z));
         let (n_x, n_u) = (part(&lay.n_x), part(&lay.n_u));
+        let (ff_x, ff_u) = (part(&lay.ff_x), part(&lay.ff_u));
         let (x0, u0, y0) = (part(&lay.x0), part(&lay.u0), part(&lay.y0));
         let c_p = &c_c[..d.c * d.n];
 
@@ -69,6 +72,11 @@ impl Controller {
         matvec_add(xref, n_x, dr);
         v.copy_from_slice(u0);
         matvec_add(v, n_u, dr);
+        // Model feedforward: x_ref += ff_x [r′; r″; …], u_ref += ff_u [r′; r″; …].
+        if !derivs.is_empty() {
+            matvec_add(xref, ff_x, derivs);
+            matvec_add(v, ff_u, derivs);
+        }
 
         // Control: v = u_ref − k_c (x̂ − x_ref) − k_z z, u = clamp(v).
         sub(dx, xf, xref);

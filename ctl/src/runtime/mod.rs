@@ -5,13 +5,16 @@
 //!
 //! ```text
 //! data update   x̂(t|t)   = x̂(t|t−1) + k_est·(y − y0 − c_m·(x̂(t|t−1) − x0))
-//! feed-forward  r0 = c_p·x0,  x_ref = x0 + n_x·(r − r0),  u_ref = u0 + n_u·(r − r0)
+//! feed-forward  r0 = c_p·x0,  x_ref = x0 + n_x·(r − r0) + ff_x·ṙ,  u_ref = u0 + n_u·(r − r0) + ff_u·ṙ
 //! control       v = u_ref − k_c·(x̂(t|t) − x_ref) − k_z·z,   u = clamp(v, u_min, u_max)
 //! integral      z ← z + (r − c_p·x̂(t|t))            (design model z_{i+1} = z_i − C_p x̃_i)
 //! time update   x̂(t+1|t) = x0 + a_d·(x̂(t|t) − x0) + b_d·(u − u0)   (u as applied)
 //! ```
 //!
-//! c_p is the first half of c_c's rows (positions). The scheduling point is (θ_b1, θ_b2) from the
+//! c_p is the first half of c_c's rows (positions). ṙ = [r′; r″; … r⁽ᴷ⁾] are the planned
+//! reference's derivatives ([`Controller::step_planned`]; zero in [`Controller::step`]), the
+//! model feedforward of [`crate::verify::feedforward`]: on the design model, x_ref and u_ref are
+//! then the trajectory that puts the tips on the plan, not only its equilibrium. The scheduling point is (θ_b1, θ_b2) from the
 //! joint-angle measurements named by `joint_angle_measurement` and the payload, each clamped to
 //! its grid. The payload comes from the online estimator ([`crate::payload`]) when the artifact
 //! has one — rate-limited, held while its confidence is low — or from an operator override,
@@ -248,8 +251,21 @@ impl Controller {
     ///
     /// On a fault, `u` is all zeros and the estimator is not advanced.
     pub fn step(&mut self, y: &[f64], r: &[f64], u: &mut [f64]) -> Result<(), Fault> {
+        self.step_planned(y, r, &[], u)
+    }
+
+    /// [`Controller::step`] with the planned reference's derivatives `derivs` (c·K entries: all
+    /// joints' r′, then all r″, … up to [`Dims::k`]) fed forward through the model; an empty
+    /// slice is the static map alone.
+    pub fn step_planned(
+        &mut self,
+        y: &[f64],
+        r: &[f64],
+        derivs: &[f64],
+        u: &mut [f64],
+    ) -> Result<(), Fault> {
         self.steps = self.steps.wrapping_add(1);
-        match self.check_inputs(y, r, u.len()) {
+        match self.check_inputs(y, r, derivs, u.len()) {
             Ok(()) => {}
             Err((fault, word)) => return self.refuse(fault, word, u),
         }
@@ -260,7 +276,7 @@ impl Controller {
         if !self.initialised {
             self.bumpless_init(y);
         }
-        self.compute(y, r);
+        self.compute(y, r, derivs);
         if !self.all_finite() {
             self.initialised = false;
             self.z.fill(0.0);
@@ -284,12 +300,20 @@ impl Controller {
     }
 
     /// Check every input; return the first fault and the word of all causes.
-    fn check_inputs(&self, y: &[f64], r: &[f64], u_len: usize) -> Result<(), (Fault, u32)> {
+    fn check_inputs(
+        &self,
+        y: &[f64],
+        r: &[f64],
+        derivs: &[f64],
+        u_len: usize,
+    ) -> Result<(), (Fault, u32)> {
         let d = self.d;
+        let derivs_expected = if derivs.is_empty() { 0 } else { d.k * d.c };
         for (slice, got, expected) in [
             (SliceKind::Output, u_len, d.m),
             (SliceKind::Measurements, y.len(), d.p),
             (SliceKind::Reference, r.len(), d.c),
+            (SliceKind::Reference, derivs.len(), derivs_expected),
         ] {
             if got != expected {
                 let f = Fault::WrongLength {
@@ -325,7 +349,8 @@ impl Controller {
                 note(Fault::JointOutOfRange { joint: j, value: v });
             }
         }
-        for (j, &v) in r.iter().enumerate() {
+        for (i, &v) in r.iter().chain(derivs).enumerate() {
+            let j = i % d.c.max(1);
             if !v.is_finite() {
                 note(Fault::NonFiniteReference { joint: j, value: v });
             }

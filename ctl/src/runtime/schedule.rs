@@ -27,6 +27,8 @@ pub struct Layout {
     pub k_z: Range<usize>,
     pub n_x: Range<usize>,
     pub n_u: Range<usize>,
+    pub ff_x: Range<usize>,
+    pub ff_u: Range<usize>,
     pub x0: Range<usize>,
     pub u0: Range<usize>,
     pub y0: Range<usize>,
@@ -35,7 +37,7 @@ pub struct Layout {
 
 impl Layout {
     pub fn new(d: Dims) -> Layout {
-        let Dims { n, m, p, c, cz } = d;
+        let Dims { n, m, p, c, cz, k } = d;
         let mut at = 0;
         let mut take = |k: usize| {
             let r = at..at + k;
@@ -51,6 +53,8 @@ impl Layout {
         let k_z = take(m * cz);
         let n_x = take(n * c);
         let n_u = take(m * c);
+        let ff_x = take(n * k * c);
+        let ff_u = take(m * k * c);
         let x0 = take(n);
         let u0 = take(m);
         let y0 = take(p);
@@ -64,6 +68,8 @@ impl Layout {
             k_z,
             n_x,
             n_u,
+            ff_x,
+            ff_u,
             x0,
             u0,
             y0,
@@ -82,6 +88,8 @@ impl Layout {
             &pt.k_z.data,
             &pt.n_x.data,
             &pt.n_u.data,
+            &pt.ff_x.data,
+            &pt.ff_u.data,
             &pt.x0,
             &pt.u0,
             &pt.y0,

@@ -93,6 +93,8 @@ impl Controller {
             "k_z" => &l.k_z,
             "n_x" => &l.n_x,
             "n_u" => &l.n_u,
+            "ff_x" => &l.ff_x,
+            "ff_u" => &l.ff_u,
             "x0" => &l.x0,
             "u0" => &l.u0,
             "y0" => &l.y0,

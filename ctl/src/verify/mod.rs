@@ -3,6 +3,7 @@
 //!
 //! - [`recertify`]: the closed-loop spectral radius of every grid point and midpoint,
 //!   recomputed from the artifact's own matrices ([`certificate`]);
+//! - [`feedforward::check`]: the model feedforward recomputed from each point's own plant;
 //! - [`bind`]: the artifact against the rig file it runs on — rig name, physics digest, signals,
 //!   and the envelope, which the artifact may only narrow ([`binding`]).
 //!
@@ -12,6 +13,7 @@
 pub mod binding;
 pub mod certificate;
 pub mod closed_loop;
+pub mod feedforward;
 
 pub use binding::{Outside, Override, bind, limits_outside};
 pub use certificate::{RHO_TOLERANCE, Recertified, recertify};
@@ -37,6 +39,7 @@ pub fn verify(
 ) -> Result<Verified, CtlError> {
     crate::validate(a)?;
     let certificate = recertify(a)?;
+    feedforward::check(a)?;
     let notes = match rig {
         Some(rig) => bind(a, rig, ovr)?,
         None => Vec::new(),

@@ -20,7 +20,8 @@ pub enum OnOff {
     --duration 5 -o run.csv --plot run.svg\n  \
     design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --reference 'move:0.5' \\\n      \
     --duration 5 --plant-modes 3 --plant-payload 0.2 -o run.csv\n\n\
-    References: step:A[@T], ramp:RATE[@T], sine:A,HZ, square:A,HZ, move:TARGET[@T], seq:SPEC;SPEC…,\n\
+    References: step:A[@T], ramp:RATE[@T], sine:A,HZ, square:A,HZ, move:TARGET[@T],\n\
+    r2r:TARGET,DURATION[@T], seq:SPEC;SPEC…,\n\
     table:FILE.csv; joints separated by '|' (see `ctl::reference`).")]
 pub struct SimulateArgs {
     /// The rig description (the simulated plant).
@@ -59,6 +60,11 @@ pub struct SimulateArgs {
     /// When the disturbance ends, s (default: never).
     #[arg(long)]
     pub disturbance_until: Option<f64>,
+    /// How the reference is fed forward: model (the planned motion through the model's inverse;
+    /// the default when the controller has it), static (the equilibrium map alone), zv or zvd
+    /// (input shaping of the reference on the closed loop's modes).
+    #[arg(long)]
+    pub feedforward: Option<ctl::Feedforward>,
     /// Output run file (CSV).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -105,6 +111,7 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
     spec.disturbance = args.disturbance.clone();
     spec.disturbance_at = args.disturbance_at;
     spec.disturbance_until = args.disturbance_until.unwrap_or(f64::INFINITY);
+    spec.feedforward = args.feedforward;
 
     let file = std::fs::File::create(&args.output)
         .map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
@@ -116,11 +123,12 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
     let summary = simulate(&rig, &art, reference, &spec, &mut w)?;
     w.finish()?;
     println!(
-        "{}: {} samples at {} s, {:.1} s simulated",
+        "{}: {} samples at {} s, {:.1} s simulated, feedforward {}",
         args.output.display(),
         summary.samples,
         art.ts,
-        summary.samples as f64 * art.ts
+        summary.samples as f64 * art.ts,
+        summary.feedforward
     );
     if let Some(plot_path) = &args.plot {
         let run = crate::run::Run::read(&args.output)?;

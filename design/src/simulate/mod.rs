@@ -136,6 +136,9 @@ pub struct SimSpec {
     /// Run the plant with RK4 substeps of at most this many seconds instead of its own rule
     /// ([`SimRig::set_max_substep`]: a fine-step reference for accuracy studies; None: the rule).
     pub max_substep: Option<f64>,
+    /// The feedforward of the reference (None: the runner's default, the model's when the
+    /// controller has one).
+    pub feedforward: Option<ctl::Feedforward>,
 }
 
 impl SimSpec {
@@ -154,6 +157,7 @@ impl SimSpec {
             estimator_start: None,
             anti_windup: true,
             max_substep: None,
+            feedforward: None,
         }
     }
 }
@@ -168,6 +172,8 @@ pub struct SimSummary {
     pub first_fault_t: Option<f64>,
     /// Joints of the plant (tip angles per sample).
     pub joints: usize,
+    /// The feedforward the run used, in words (an input shaper with its impulses).
+    pub feedforward: String,
     /// The plant's true tip angle of each joint at every sample (the run logs the estimate),
     /// sample after sample: read it with [`SimSummary::true_tip`].
     true_tip: Vec<f64>,
@@ -270,6 +276,9 @@ pub fn simulate<S: RowSink>(
     // The rig's guards, as rtd runs them (its [safety] bounds, the default rule for the rest).
     runner.set_guards(&ctl::GuardLimits::for_rig(art, &rig.envelope()))?;
     runner.controller_mut().set_anti_windup(spec.anti_windup);
+    if let Some(f) = spec.feedforward {
+        runner.set_feedforward(f)?;
+    }
     if let Some(m) = spec.controller_payload {
         runner
             .controller_mut()
@@ -291,6 +300,7 @@ pub fn simulate<S: RowSink>(
         faults: 0,
         first_fault_t: None,
         joints,
+        feedforward: describe_feedforward(&runner),
         true_tip: Vec::with_capacity(samples.saturating_mul(joints)),
     };
     let mut tip = vec![0.0; joints];
@@ -366,4 +376,20 @@ pub fn simulate_to_run(
     let summary = simulate(rig, art, reference, spec, &mut w)?;
     let text = String::from_utf8(w.into_inner()?).unwrap_or_default();
     Ok((crate::run::Run::parse(&text, "simulation")?, summary))
+}
+
+/// "model", "static", or "zv: 0 s × 0.512, 0.0521 s × 0.488" (delays and amplitudes).
+pub fn describe_feedforward(runner: &Runner) -> String {
+    let f = runner.feedforward();
+    match f {
+        ctl::Feedforward::Zv | ctl::Feedforward::Zvd => {
+            let imp: Vec<String> = runner
+                .shaper_impulses()
+                .iter()
+                .map(|(t, a)| format!("{t:.4} s × {a:.3}"))
+                .collect();
+            format!("{f}: {}", imp.join(", "))
+        }
+        _ => f.to_string(),
+    }
 }

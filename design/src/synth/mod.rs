@@ -27,7 +27,9 @@ mod to_artifact;
 
 pub use design_file::{Design, PerItem, ProcessNoise};
 pub use error::SynthError;
-pub use point::{PlantPoint, PointDesign, Settings, design_point, feed_forward};
+pub use point::{
+    FF_ORDER, FeedForward, PlantPoint, PointDesign, Settings, design_point, feed_forward,
+};
 pub use rig::synth_rig;
 pub use schedule::{Certificate, Schedule, build_schedule, interpolate, label};
 pub use source::UserModel;
@@ -130,6 +132,7 @@ pub fn settings(
         q_w,
         r_v: DMatrix::from_diagonal(&nalgebra::DVector::from_vec(r_v)),
         q_d,
+        ts: design.ts,
     })
 }
 

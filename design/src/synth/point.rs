@@ -7,7 +7,7 @@ use crate::lti::{
     ControllerMatrices, IntegralWeights, LtiError, c2d, closed_loop_matrix, dlqe, dlqr_integral,
     poles,
 };
-use nalgebra::{Complex, DMatrix, DVector, SVD};
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// The discrete plant at one operating point, with its equilibrium.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +64,8 @@ pub struct Settings {
     /// Random-walk intensities of the input disturbances (one per input), or `None` for an
     /// estimator without disturbance states.
     pub q_d: Option<Vec<f64>>,
+    /// Sampling period, s (the feedforward's Taylor terms).
+    pub ts: f64,
 }
 
 /// The designed controller at one grid point. `plant` is the true plant (n states); the
@@ -81,6 +83,9 @@ pub struct PointDesign {
     /// n̂×c (zero rows for the disturbances).
     pub n_x: DMatrix<f64>,
     pub n_u: DMatrix<f64>,
+    /// The model feedforward's derivative terms, n̂×K·c (zero rows for the disturbances), m×K·c.
+    pub ff_x: DMatrix<f64>,
+    pub ff_u: DMatrix<f64>,
     /// Poles of the whole loop (plant, filter, feedback, integrator) at the point.
     pub poles: Vec<Complex<f64>>,
     pub rho: f64,
@@ -163,7 +168,7 @@ pub fn design_point(plant: PlantPoint, s: &Settings) -> Result<PointDesign, Fail
             (kf, m)
         }
     };
-    let (n_x, n_u) = feed_forward(&plant.a_d, &plant.b_d, &plant.c_p).map_err(|error| Failure {
+    let ff = feed_forward(&plant.a_d, &plant.b_d, &plant.c_p, s.ts).map_err(|error| Failure {
         stage: "reference feed-forward",
         error,
     })?;
@@ -183,8 +188,10 @@ pub fn design_point(plant: PlantPoint, s: &Settings) -> Result<PointDesign, Fail
         k_est: kf.k_est,
         k_c,
         k_z,
-        n_x: pad_rows(&n_x, n_d),
-        n_u,
+        n_x: pad_rows(&ff.n_x, n_d),
+        n_u: ff.n_u,
+        ff_x: pad_rows(&ff.ff_x, n_d),
+        ff_u: ff.ff_u,
         poles: Vec::new(),
         rho: f64::NAN,
         lqr_residual: lqr.residual,
@@ -203,28 +210,34 @@ pub fn design_point(plant: PlantPoint, s: &Settings) -> Result<PointDesign, Fail
     Ok(d)
 }
 
-/// Reference feed-forward: [A_d − I  B_d; C_p  0] [N_x; N_u] = [0; I], in the least-squares /
-/// minimum-norm sense (pseudo-inverse) where the block matrix is singular or not square.
+/// Derivatives of a planned reference in the model feedforward (r′ … r⁽⁵⁾): a `move:` is a
+/// quintic, exact with 5; an `r2r:` is a septic whose sixth and seventh derivatives are small.
+pub const FF_ORDER: usize = 5;
+
+/// The model feedforward of [`ctl::verify::feedforward`]: the static map (N_x, N_u) and the
+/// derivative terms [M_1 … M_K], [L_1 … L_K], K = [`FF_ORDER`], of the plant (a_d, b_d, c_p).
 pub fn feed_forward(
     a_d: &DMatrix<f64>,
     b_d: &DMatrix<f64>,
     c_p: &DMatrix<f64>,
-) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
-    let (n, m, c) = (a_d.nrows(), b_d.ncols(), c_p.nrows());
-    let mut big = DMatrix::zeros(n + c, n + m);
-    big.view_mut((0, 0), (n, n))
-        .copy_from(&(a_d - DMatrix::identity(n, n)));
-    big.view_mut((0, n), (n, m)).copy_from(b_d);
-    big.view_mut((n, 0), (c, n)).copy_from(c_p);
-    let mut rhs = DMatrix::zeros(n + c, c);
-    rhs.view_mut((n, 0), (c, c)).fill_with_identity();
-    let svd = SVD::try_new(big, true, true, f64::EPSILON, 0).ok_or(LtiError::Singular {
-        what: "feed-forward block matrix (SVD did not converge)",
-    })?;
-    let tol = 1e-12 * svd.singular_values.max();
-    let pinv = svd.pseudo_inverse(tol).map_err(|_| LtiError::Singular {
-        what: "feed-forward block matrix",
-    })?;
-    let sol = pinv * rhs;
-    Ok((sol.rows(0, n).into_owned(), sol.rows(n, m).into_owned()))
+    ts: f64,
+) -> Result<FeedForward, LtiError> {
+    let terms = ctl::verify::feedforward::series(a_d, b_d, c_p, ts, FF_ORDER)
+        .map_err(|what| LtiError::Singular { what })?;
+    let (ff_x, ff_u) = ctl::verify::feedforward::stacked(&terms, 0);
+    Ok(FeedForward {
+        n_x: terms[0].0.clone(),
+        n_u: terms[0].1.clone(),
+        ff_x,
+        ff_u,
+    })
+}
+
+/// What [`feed_forward`] computes: n×c, m×c, n×K·c, m×K·c.
+#[derive(Debug, Clone)]
+pub struct FeedForward {
+    pub n_x: DMatrix<f64>,
+    pub n_u: DMatrix<f64>,
+    pub ff_x: DMatrix<f64>,
+    pub ff_u: DMatrix<f64>,
 }

@@ -90,6 +90,8 @@ pub fn to_artifact(meta: &Meta, design: &Design, s: &Schedule, limits: Limits) -
                 y0: vec(&model.y0),
                 n_x: mat(&p.n_x),
                 n_u: mat(&p.n_u),
+                ff_x: mat(&p.ff_x),
+                ff_u: mat(&p.ff_u),
                 rho: p.rho,
             }
         })

@@ -113,6 +113,7 @@ mod tests {
             seed: 1,
             plant_payload: None,
             foreign_controller: false,
+            feedforward: None,
             rt: RtOptions::default(),
             state_dir: d.join("state"),
             lock_dir: d.join("lock"),

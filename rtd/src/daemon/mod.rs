@@ -69,6 +69,9 @@ pub struct DaemonOptions {
     pub plant_payload: Option<f64>,
     /// The operator's `--foreign-controller` override ([`ctl::verify::Override`]).
     pub foreign_controller: bool,
+    /// How the reference is fed forward (`--feedforward`; None: the model's when the controller
+    /// has it, [`ctl::Runner::set_feedforward`]).
+    pub feedforward: Option<ctl::Feedforward>,
     pub rt: RtOptions,
     /// Where the latch is kept (`--state-dir`; [`latch::default_state_dir`]).
     pub state_dir: PathBuf,
@@ -226,6 +229,13 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
             path: rig.file.clone(),
             source: Box::new(source),
         })?;
+    if let Some(f) = opts.feedforward {
+        law.set_feedforward(f)
+            .map_err(|source| DaemonError::Controller {
+                path: opts.controller.clone(),
+                source: Box::new(source),
+            })?;
+    }
     check_artifact(&art)?;
     steps.push(StepReport::ok(
         Step::LoadController,

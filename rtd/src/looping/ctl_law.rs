@@ -28,6 +28,11 @@ impl CtlLaw {
         self.runner.set_guards(g)
     }
 
+    /// Chooses the feedforward (see [`Runner::set_feedforward`]); before the loop starts.
+    pub fn set_feedforward(&mut self, f: ctl::Feedforward) -> Result<(), ctl::CtlError> {
+        self.runner.set_feedforward(f)
+    }
+
     pub fn controller(&self) -> &Controller {
         self.runner.controller()
     }
