@@ -122,10 +122,12 @@ fn writer_vs_std(label: &str, csv: &str, schema: RunSchema) {
             w.write_row(&design::run::RunRow {
                 t: v[0],
                 refs,
+                unshaped: &[],
                 y,
                 u,
                 xhat,
                 yc,
+                truth: &[],
                 sched,
                 fault: v[k] as u32,
                 payload_est: v[k + 1],

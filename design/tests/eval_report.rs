@@ -49,8 +49,12 @@ fn report_renders_every_table_in_markdown_and_html() {
     let md = doc.to_markdown();
     assert!(md.starts_with("# 1DOF <horizontal> & co\n"));
     assert!(md.contains("\n## Evaluation\n"));
-    // Tables: joints, strain, inputs, goals, stats, margins → 6 separator rows.
-    assert_eq!(md.matches("\n|---|").count(), 6, "{md}");
+    // Tables: moves, steps, strain, inputs, goals, stats, margins → 7 separator rows.
+    assert_eq!(md.matches("\n|---|").count(), 7, "{md}");
+    assert!(
+        md.contains("| theta1 | yc_tip1 (estimate) | 1 of 1 |"),
+        "{md}"
+    );
     assert!(md.contains("| settling_time_s | theta1 |") && md.contains("**FAIL**"));
     assert!(
         md.contains(
@@ -63,10 +67,10 @@ fn report_renders_every_table_in_markdown_and_html() {
     let html = doc.to_html();
     assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
     assert!(html.contains("<h1>1DOF &lt;horizontal&gt; &amp; co</h1>"));
-    assert_eq!(html.matches("<table>").count(), 6);
+    assert_eq!(html.matches("<table>").count(), 7);
     assert_eq!(html.matches("<tr>").count(), html.matches("</tr>").count());
     // Header + one row per goal.
-    let goals_html = html.split("<table>").nth(4).unwrap();
+    let goals_html = html.split("<table>").nth(5).unwrap();
     assert_eq!(goals_html.matches("<tr>").count(), 1 + rows.len());
     assert!(html.contains("<pre>a &lt; b</pre>"));
     assert!(html.contains("<img src=\"step.svg\""));

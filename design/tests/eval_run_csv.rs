@@ -44,10 +44,12 @@ fn round_trip_is_exact() {
         w.write_row(&RunRow {
             t: row.0,
             refs: &row.1,
+            unshaped: &[],
             y: &row.2,
             u: &row.3,
             xhat: &row.4,
             yc: &row.5,
+            truth: &[],
             sched: &row.6,
             fault: i * 7,
             payload_est: row.7[0],
@@ -111,10 +113,12 @@ fn rewrite(run: &Run) -> Vec<u8> {
         w.write_row(&RunRow {
             t: v[0],
             refs: &v[1..2],
+            unshaped: &[],
             y: &v[2..5],
             u: &v[5..6],
             xhat: &v[6..8],
             yc: &v[8..10],
+            truth: &[],
             sched: &v[10..11],
             fault: v[11] as u32,
             payload_est: v[12],
@@ -132,10 +136,12 @@ fn writer_rejects_a_row_of_the_wrong_shape() {
         .write_row(&RunRow {
             t: 0.0,
             refs: &[0.0],
+            unshaped: &[],
             y: &[0.0, 0.0],
             u: &[0.0],
             xhat: &[0.0, 0.0],
             yc: &[0.0, 0.0],
+            truth: &[],
             sched: &[0.0],
             fault: 0,
             payload_est: 0.0,
@@ -309,10 +315,12 @@ fn a_joint_without_tip_angle_is_an_error() {
         w.write_row(&RunRow {
             t: k as f64,
             refs: &[1.0],
+            unshaped: &[],
             y: &[0.0; 3],
             u: &[0.0],
             xhat: &[0.0; 2],
             yc: &[],
+            truth: &[],
             sched: &[0.0],
             fault: 0,
             payload_est: 0.0,
@@ -352,6 +360,8 @@ fn two_joints_are_evaluated_separately_and_vibration_waits_for_the_slower() {
             sig("tipv2", "rad/s"),
         ],
         sched: vec![sig("theta_b2", "rad")],
+        unshaped: vec![],
+        truth: vec![],
     };
     let (tau1, tau2, dt) = (0.1, 0.3, 1e-3);
     let mut w = RunWriter::new(Vec::new(), schema).unwrap();
@@ -365,10 +375,12 @@ fn two_joints_are_evaluated_separately_and_vibration_waits_for_the_slower() {
         w.write_row(&RunRow {
             t,
             refs: &[0.5, -0.3],
+            unshaped: &[],
             y: &[y1, y2, s, 2.0 * s],
             u: &[1.0, -2.0 * (-t).exp()],
             xhat: &[],
             yc: &[y1, y2, 0.0, 0.0],
+            truth: &[],
             sched: &[y2],
             fault: 0,
             payload_est: 0.0,

@@ -236,16 +236,21 @@ fn a_reference_that_never_rests_has_no_step_and_fails_step_goals_saying_so() {
     let m = evaluate(&Run::parse(&run_csv(&t, &r, &y, |_| 0.0), "sine.csv").unwrap()).unwrap();
     assert!(m.joints[0].steps.is_empty() && m.joints[0].worst.is_none());
     let g = Goals::parse(
-        "[goals]\novershoot_pct = 10.0\nrms_tip_error_rad = 1.0\n",
+        "[goals]\novershoot_pct = 10.0\nrise_time_s = 1.0\nrms_tip_error_rad = 1.0\n",
         "d",
     )
     .unwrap();
     let rows = check(&m, &g);
+    // Overshoot is a metric of a planned move (docs/evaluation.md): a sine has none either.
     assert_eq!(
-        (rows[0].value, rows[0].note, rows[0].pass),
-        (None, "no step", false)
+        (rows[0].goal, rows[0].value, rows[0].note, rows[0].pass),
+        ("overshoot_pct", None, "no move", false)
     );
-    assert!(rows[1].pass);
+    assert_eq!(
+        (rows[1].goal, rows[1].value, rows[1].note, rows[1].pass),
+        ("rise_time_s", None, "no step", false)
+    );
+    assert!(rows[2].pass);
     assert!(format_table(&rows).contains("no step"));
 }
 
@@ -290,10 +295,12 @@ fn run_csv(t: &[f64], r: &[f64], y: &[f64], strain: impl Fn(f64) -> f64) -> Stri
         w.write_row(&RunRow {
             t: t[k],
             refs: &[r[k]],
+            unshaped: &[],
             y: &[y[k], 0.0, strain(t[k])],
             u: &[0.0],
             xhat: &[y[k], 0.0],
             yc: &[y[k], 0.0],
+            truth: &[],
             sched: &[0.0],
             fault: 0,
             payload_est: 0.0,

@@ -21,6 +21,8 @@ pub fn schema_1dof() -> RunSchema {
         states: vec![sig("theta_b1", "rad"), sig("q1", "1")],
         controlled: vec![sig("tip1", "rad"), sig("tipv1", "rad/s")],
         sched: vec![sig("payload", "kg")],
+        unshaped: vec![],
+        truth: vec![],
     }
 }
 
@@ -96,10 +98,12 @@ pub fn csv_with(
         w.write_row(&RunRow {
             t,
             refs: &[amp],
+            unshaped: &[],
             y: &[0.98 * y, 0.0, strain(t)],
             u: &[u(t)],
             xhat: &[y, 0.1 * y],
             yc: &[y, 0.0],
+            truth: &[],
             sched: &[0.2],
             fault: 0,
             payload_est: 0.2,

@@ -9,7 +9,9 @@ use shipped::{art_1dof, cfg};
 
 use ctl::{Reference, ReferenceContext};
 use design::run::{RunError, RunRow, RunSchema, RunWriter};
-use design::simulate::{BATCH_ROWS, RowSink, SimError, SimSpec, WriterThread, simulate};
+use design::simulate::{
+    BATCH_ROWS, RowSink, SimError, SimSpec, WriterThread, run_schema, simulate,
+};
 use model::Rig;
 use std::io::{self, Write};
 use std::path::Path;
@@ -27,8 +29,9 @@ fn spec(rows: usize) -> SimSpec {
     SimSpec::new(rows as f64 * art_1dof().ts, 7)
 }
 
+/// The columns of `design simulate`: the artifact's, the unshaped reference and the truth.
 fn writer<W: Write>(out: W) -> RunWriter<W> {
-    RunWriter::new(out, RunSchema::from_artifact(art_1dof())).unwrap()
+    RunWriter::new(out, run_schema(&rig(), art_1dof()).unwrap()).unwrap()
 }
 
 fn inline_bytes(rows: usize) -> Vec<u8> {
@@ -111,6 +114,9 @@ impl<S: RowSink> RowSink for Counting<S> {
         self.rows += 1;
         self.inner.push(row)
     }
+    fn schema(&self) -> &RunSchema {
+        self.inner.schema()
+    }
 }
 
 /// Simulates 1000 s (a million rows) into a writer that fails after `bytes`; returns the error
@@ -168,10 +174,12 @@ fn a_row_of_the_wrong_shape_is_refused_before_the_batch() {
     let row = RunRow {
         t: 0.0,
         refs: &[0.0, 0.0],
+        unshaped: &[],
         y: &[],
         u: &[],
         xhat: &[],
         yc: &[],
+        truth: &[],
         sched: &[],
         fault: 0,
         payload_est: 0.0,

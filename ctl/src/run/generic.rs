@@ -59,6 +59,8 @@ impl RunSchema {
             states: numbered(n.states, "", "1"),
             controlled,
             sched: numbered(n.sched, "", UNKNOWN_UNIT),
+            unshaped: Vec::new(),
+            truth: Vec::new(),
         }
     }
 }

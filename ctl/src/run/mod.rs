@@ -8,10 +8,12 @@
 //! |---|---|
 //! | `t [s]` | time since start, first column |
 //! | `ref_<joint> [rad]` | reference of each joint |
+//! | `unshaped_<joint> [rad]` | simulated runs only: the reference before the range/rate shaper |
 //! | `<name> [unit]` | every measurement (potentiometer, tacho, strain gauge) |
 //! | `u_<name> [V]` | every actuator input (the voltage sent to the DAC) |
 //! | `xhat_<state> [unit]` | the estimated states |
 //! | `yc_<name> [unit]` | the controlled outputs (tip angles, then their velocities) |
+//! | `true_<name> [unit]` | simulated runs only: the plant's true tip angles `true_tip1 [rad]`…, then its flexible coordinates `true_q1_1 [1]`… |
 //! | `sched_<axis> [unit]` | the scheduling point |
 //! | `fault [1]`, `payload_est [kg]`, `payload_conf [1]` | fault word, payload estimate, its confidence |
 //!
@@ -35,10 +37,13 @@
 //!     states: vec![sig("theta_b1", "rad")],
 //!     controlled: vec![sig("tip1", "rad")],
 //!     sched: vec![sig("payload", "kg")],
+//!     unshaped: vec![],
+//!     truth: vec![],
 //! };
 //! let mut w = RunWriter::new(Vec::new(), schema.clone()).unwrap();
-//! w.write_row(&RunRow { t: 0.0, refs: &[0.5], y: &[0.0, 0.0], u: &[1.0], xhat: &[0.0],
-//!     yc: &[0.0], sched: &[0.1], fault: 0, payload_est: 0.1, payload_conf: 1.0 }).unwrap();
+//! w.write_row(&RunRow { t: 0.0, refs: &[0.5], unshaped: &[], y: &[0.0, 0.0], u: &[1.0],
+//!     xhat: &[0.0], yc: &[0.0], truth: &[], sched: &[0.1], fault: 0, payload_est: 0.1,
+//!     payload_conf: 1.0 }).unwrap();
 //! let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
 //! let run = Run::parse(&text, "mem.csv").unwrap();
 //! assert_eq!(run.schema, schema);

@@ -8,10 +8,14 @@ use crate::Signal;
 pub enum Role {
     Time,
     Ref(usize),
+    /// The reference of a joint before the range/rate shaper (simulated runs).
+    Unshaped(usize),
     Measurement(usize),
     Input(usize),
     State(usize),
     Controlled(usize),
+    /// The plant's true value of a signal the controller only estimates (simulated runs).
+    Truth(usize),
     Sched(usize),
     Fault,
     PayloadEst,
@@ -38,9 +42,18 @@ pub struct RunSchema {
     pub states: Vec<Signal>,
     pub controlled: Vec<Signal>,
     pub sched: Vec<Signal>,
+    /// Joints whose unshaped reference the run carries (`unshaped_<joint> [rad]`): empty, or
+    /// every joint (a simulated run; the daemon does not publish it).
+    pub unshaped: Vec<String>,
+    /// What only a simulated plant knows (`true_<name> [unit]`): the true tip angle of every
+    /// joint (`true_tip1 [rad]`, the controlled output's definition), then the plant's flexible
+    /// coordinates (`true_q1_1 [1]` …). Empty in a run of the rig.
+    pub truth: Vec<Signal>,
 }
 
 pub(crate) const PREFIX_REF: &str = "ref_";
+pub(crate) const PREFIX_UNSHAPED: &str = "unshaped_";
+pub(crate) const PREFIX_TRUTH: &str = "true_";
 pub(crate) const PREFIX_INPUT: &str = "u_";
 pub(crate) const PREFIX_STATE: &str = "xhat_";
 pub(crate) const PREFIX_CONTROLLED: &str = "yc_";
@@ -48,13 +61,15 @@ pub(crate) const PREFIX_SCHED: &str = "sched_";
 
 impl RunSchema {
     /// How many values each group of a row holds, in [`super::RunRow::groups`]' order.
-    pub fn row_group_lens(&self) -> [usize; 6] {
+    pub fn row_group_lens(&self) -> [usize; 8] {
         [
             self.joints.len(),
+            self.unshaped.len(),
             self.measurements.len(),
             self.inputs.len(),
             self.states.len(),
             self.controlled.len(),
+            self.truth.len(),
             self.sched.len(),
         ]
     }
@@ -90,6 +105,8 @@ impl RunSchema {
                     },
                 })
                 .collect(),
+            unshaped: Vec::new(),
+            truth: Vec::new(),
         }
     }
 
@@ -99,11 +116,19 @@ impl RunSchema {
         for (i, j) in self.joints.iter().enumerate() {
             cols.push(col(&format!("{PREFIX_REF}{j}"), "rad", Role::Ref(i)));
         }
-        let groups: [Group<'_>; 5] = [
+        for (i, j) in self.unshaped.iter().enumerate() {
+            cols.push(col(
+                &format!("{PREFIX_UNSHAPED}{j}"),
+                "rad",
+                Role::Unshaped(i),
+            ));
+        }
+        let groups: [Group<'_>; 6] = [
             (&self.measurements, "", Role::Measurement),
             (&self.inputs, PREFIX_INPUT, Role::Input),
             (&self.states, PREFIX_STATE, Role::State),
             (&self.controlled, PREFIX_CONTROLLED, Role::Controlled),
+            (&self.truth, PREFIX_TRUTH, Role::Truth),
             (&self.sched, PREFIX_SCHED, Role::Sched),
         ];
         for (sigs, prefix, role) in groups {
@@ -150,6 +175,13 @@ impl RunSchema {
                 expect_unit(path, name, unit, "rad")?;
                 s.joints.push(j.into());
                 Role::Ref(s.joints.len() - 1)
+            } else if let Some(j) = name.strip_prefix(PREFIX_UNSHAPED) {
+                expect_unit(path, name, unit, "rad")?;
+                s.unshaped.push(j.into());
+                Role::Unshaped(s.unshaped.len() - 1)
+            } else if let Some(n) = name.strip_prefix(PREFIX_TRUTH) {
+                s.truth.push(sig(n, unit));
+                Role::Truth(s.truth.len() - 1)
             } else if let Some(n) = name.strip_prefix(PREFIX_INPUT) {
                 s.inputs.push(sig(n, unit));
                 Role::Input(s.inputs.len() - 1)

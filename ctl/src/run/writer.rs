@@ -9,10 +9,14 @@ use std::io::Write;
 pub struct RunRow<'a> {
     pub t: f64,
     pub refs: &'a [f64],
+    /// The references before the shaper: empty, or one per joint (see [`RunSchema::unshaped`]).
+    pub unshaped: &'a [f64],
     pub y: &'a [f64],
     pub u: &'a [f64],
     pub xhat: &'a [f64],
     pub yc: &'a [f64],
+    /// The plant's true values ([`RunSchema::truth`]); empty in a run of the rig.
+    pub truth: &'a [f64],
     pub sched: &'a [f64],
     pub fault: u32,
     pub payload_est: f64,
@@ -21,8 +25,17 @@ pub struct RunRow<'a> {
 
 impl<'a> RunRow<'a> {
     /// The value groups in column order, after `t`.
-    pub fn groups(&self) -> [&'a [f64]; 6] {
-        [self.refs, self.y, self.u, self.xhat, self.yc, self.sched]
+    pub fn groups(&self) -> [&'a [f64]; 8] {
+        [
+            self.refs,
+            self.unshaped,
+            self.y,
+            self.u,
+            self.xhat,
+            self.yc,
+            self.truth,
+            self.sched,
+        ]
     }
 
     /// Every group has `schema`'s length ([`RunError::RowShape`] names the first that does not).
@@ -30,10 +43,12 @@ impl<'a> RunRow<'a> {
         let expected = schema.row_group_lens();
         let names = [
             "refs",
+            "unshaped refs",
             "measurements",
             "inputs",
             "estimated states",
             "controlled outputs",
+            "true values",
             "scheduling point",
         ];
         for ((group, values), expected) in names.into_iter().zip(self.groups()).zip(expected) {

@@ -1,8 +1,8 @@
 //! `design simulate <rig.toml> --controller ctl.bin --reference SPEC --duration S -o run.csv`:
 //! the nonlinear plant under the controller, written as a run file (and optionally a plot).
 
-use crate::run::{RunSchema, RunWriter};
-use crate::simulate::{SimSpec, WriterThread, simulate};
+use crate::run::RunWriter;
+use crate::simulate::{SimSpec, WriterThread, run_schema, simulate};
 use clap::{Args, ValueEnum};
 use ctl::{Reference, ReferenceContext};
 use std::path::PathBuf;
@@ -111,7 +111,7 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
     // The CSV is formatted and written on a thread of its own, beside the simulation.
     let mut w = WriterThread::spawn(RunWriter::new(
         std::io::BufWriter::new(file),
-        RunSchema::from_artifact(&art),
+        run_schema(&rig, &art)?,
     )?)?;
     let summary = simulate(&rig, &art, reference, &spec, &mut w)?;
     w.finish()?;

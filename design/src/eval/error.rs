@@ -13,9 +13,7 @@ pub enum EvalError {
     /// The design file is not valid TOML or `[goals]` has an unknown key or a non-number.
     #[error("{path}: {message}")]
     Toml { path: String, message: String },
-    #[error(
-        "{path}: no [goals] table (keys: settling_time_s, overshoot_pct, residual_strain, rms_tip_error_rad, peak_u_v, rise_time_s)"
-    )]
+    #[error("{path}: no [goals] table (keys: {})", super::goals::GOAL_NAMES.join(", "))]
     NoGoals { path: String },
     #[error("{path}: [goals] {key} = {value}: expected a finite number ≥ 0")]
     BadGoal {

@@ -1,9 +1,17 @@
 //! The evaluation metrics of one run.
 //!
-//! Per joint j, with the reference r_j (`ref_<joint>`) and the tip angle y_j (the j-th controlled
-//! output in rad, `yc_…`):
-//! - the step metrics of every step of the reference ([`step_responses`]: each constant
-//!   plateau after a change is one step) with a 2 % band, and their worst ([`worst_step`]);
+//! Per joint j, with the reference r_j (`ref_<joint>`, the planned trajectory) and the tip angle
+//! y_j — the plant's true tip `true_<joint>` where the run has it (a simulated run), else the
+//! controller's estimate (the j-th controlled output in rad, `yc_…`); [`JointMetrics::tip_source`]
+//! says which:
+//! - a joint whose reference does not move ([`super::moves::is_hold`]) is judged on regulation
+//!   only: its excursion ([`HoldMetrics`]); it has no steps and no moves;
+//! - every other joint: the metrics of every planned move ([`MoveMetrics`]: tracking error during
+//!   the move, arrival error, overshoot, time to stay within ±1 % after the planned arrival) and
+//!   their worst; and the step metrics of every step ([`step_responses`]: each constant plateau
+//!   after a change is one step) with a 2 % band, and their worst ([`worst_step`]), measured
+//!   against the unshaped reference `unshaped_<joint>` where the run has it (the step that was
+//!   asked for, not the rate-limited ramp the shaper made of it), else against r_j;
 //! - RMS tip error √(Σ (r_j − y_j)²·Δt / Σ Δt) over the whole run (Δt_k = t_{k+1} − t_k).
 //!
 //! Per strain gauge (a measurement whose name contains `sg` or `strain`, or whose unit is `1`),
@@ -12,9 +20,18 @@
 //! contiguous piece of the window (so that the static bending of a vertical arm, which changes
 //! with the pose, is not counted as vibration).
 //!
+//! Per strain gauge also, after the planned arrival — the samples where every moving joint is on
+//! the plateau of a move it has arrived at (the whole run when no joint moves): the RMS of s − s̄
+//! the same way, and that RMS over the gauge's noise σ (`noise_std` of the rig's sensor, given
+//! with [`evaluate_with`]; the measured strain carries that noise, so a still arm scores ≈ 1).
+//!
 //! Per input u_i: control effort Σ u_i²·Δt (V²·s) and peak |u_i| (V).
 
 use super::EvalError;
+use super::moves::{
+    HoldMetrics, MoveMetrics, WorstMove, first_change, hold_metrics, is_hold, move_metrics,
+    worst_move,
+};
 use super::step::{StepMetrics, WorstStep, step_responses, worst_step};
 use crate::run::{Role, Run};
 use serde::Serialize;
@@ -22,11 +39,38 @@ use serde::Serialize;
 /// Settling band of the settling time: 2 %.
 pub const SETTLING_BAND: f64 = 0.02;
 
+/// A shaper that moved the reference by more than this fraction of the largest travel shaped it.
+pub const SHAPED_FRACTION: f64 = 1e-3;
+
+/// Where the tip angle of a joint comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TipSource {
+    /// The plant's true tip (`true_<joint>`, a simulated run).
+    True,
+    /// The controller's estimate (`yc_<joint>`: a run of the rig knows no better).
+    Estimate,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JointMetrics {
     pub joint: String,
     /// The column taken as the tip angle.
     pub tip: String,
+    pub tip_source: TipSource,
+    /// `Some` when the joint was told to hold: judged on regulation, with no steps or moves.
+    pub hold: Option<HoldMetrics>,
+    /// Every planned move, in time order.
+    pub moves: Vec<MoveMetrics>,
+    /// The worst over `moves`; `None` without a move.
+    pub worst_move: Option<WorstMove>,
+    /// The column the steps are measured against: `unshaped_<joint>` or `ref_<joint>`.
+    pub step_reference: String,
+    /// max |unshaped − ref| over the run when the run has both: how far the range and rate
+    /// limits shaped the reference (a `step:` made a ramp).
+    pub shaped_by_rad: Option<f64>,
+    /// `shaped_by_rad` is more than [`SHAPED_FRACTION`] of the largest travel.
+    pub shaped: bool,
     /// Every step of the reference, in time order; empty when the reference makes no step.
     pub steps: Vec<StepMetrics>,
     /// The worst over `steps`, metric by metric; `None` when there is no step.
@@ -41,6 +85,15 @@ pub struct StrainMetrics {
     pub from_s: Option<f64>,
     pub rms: Option<f64>,
     pub peak: Option<f64>,
+    /// Start of the window after the planned arrival (s); `None` when some moving joint never
+    /// arrives.
+    pub after_arrival_from_s: Option<f64>,
+    /// RMS of s − s̄ after the planned arrival.
+    pub after_arrival_rms: Option<f64>,
+    /// The gauge's noise σ from the rig; `None` when not given.
+    pub noise_sigma: Option<f64>,
+    /// `after_arrival_rms / noise_sigma`.
+    pub residual_sigma: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -75,8 +128,40 @@ pub fn tip_columns(run: &Run) -> Vec<(String, &[f64])> {
         .collect()
 }
 
-/// Compute every metric of a run.
+/// The gauges' noise σ by measurement name: `noise_std` of the rig's sensors, in their unit.
+pub fn gauge_noise(rig: &model::Rig) -> Vec<(String, f64)> {
+    model::sensors::measurement_signals(rig)
+        .into_iter()
+        .zip(model::sensors::measurement_sensors(rig))
+        .map(|(s, sensor)| (s.name, sensor.noise_std))
+        .collect()
+}
+
+/// The tip angle of joint `j`: its true tip where the run has it, else the j-th tip estimate.
+fn tip_of<'a>(run: &'a Run, j: usize, joint: &str) -> Option<(String, &'a [f64], TipSource)> {
+    let truth = format!("{}{joint}", "true_");
+    let found = run
+        .columns
+        .iter()
+        .zip(&run.data)
+        .find(|(c, _)| matches!(c.role, Role::Truth(_)) && c.name == truth && c.unit == "rad");
+    match found {
+        Some((c, d)) => Some((c.name.clone(), d.as_slice(), TipSource::True)),
+        None => tip_columns(run)
+            .into_iter()
+            .nth(j)
+            .map(|(name, d)| (name, d, TipSource::Estimate)),
+    }
+}
+
+/// Compute every metric of a run, without the gauges' noise.
 pub fn evaluate(run: &Run) -> Result<Metrics, EvalError> {
+    evaluate_with(run, &[])
+}
+
+/// Compute every metric of a run; `noise` holds the σ of the strain gauges by measurement name
+/// ([`gauge_noise`]).
+pub fn evaluate_with(run: &Run, noise: &[(String, f64)]) -> Result<Metrics, EvalError> {
     let t = run.time();
     if t.len() < 3 {
         return Err(EvalError::TooShort {
@@ -89,24 +174,66 @@ pub fn evaluate(run: &Run) -> Result<Metrics, EvalError> {
         |f: &dyn Fn(usize) -> f64| -> f64 { dt.iter().enumerate().map(|(k, d)| f(k) * d).sum() };
     let duration = t[t.len() - 1] - t[0];
 
-    let tips = tip_columns(run);
+    let refs: Vec<&[f64]> = (0..run.schema.joints.len())
+        .map(|j| run.by_role(Role::Ref(j)).map(|(_, d)| d).unwrap_or(&[]))
+        .collect();
     let mut joints = Vec::new();
     for (j, joint) in run.schema.joints.iter().enumerate() {
-        let (tip, y) = tips.get(j).ok_or_else(|| EvalError::NoTip {
+        let (tip, y, tip_source) = tip_of(run, j, joint).ok_or_else(|| EvalError::NoTip {
             path: run.path.clone(),
             joint: joint.clone(),
             index: j,
         })?;
-        let r = run.by_role(Role::Ref(j)).map(|(_, d)| d).unwrap_or(&[]);
+        let r = refs[j];
         let ise = integral(&|k| (r[k] - y[k]).powi(2));
-        let steps = step_responses(t, r, y, SETTLING_BAND);
-        joints.push(JointMetrics {
-            joint: joint.clone(),
-            tip: tip.clone(),
-            worst: worst_step(&steps),
-            steps,
-            rms_tip_error_rad: (ise / duration).sqrt(),
+        let rms_tip_error_rad = (ise / duration).sqrt();
+        let unshaped_name = format!("unshaped_{joint}");
+        let unshaped = run.column(&unshaped_name);
+        let shaped_by_rad = unshaped.map(|u| {
+            u.iter()
+                .zip(r)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
         });
+        let mut m = JointMetrics {
+            joint: joint.clone(),
+            tip,
+            tip_source,
+            hold: None,
+            moves: Vec::new(),
+            worst_move: None,
+            step_reference: match unshaped {
+                Some(_) => unshaped_name,
+                None => format!("ref_{joint}"),
+            },
+            shaped_by_rad,
+            shaped: false,
+            steps: Vec::new(),
+            worst: None,
+            rms_tip_error_rad,
+        };
+        if is_hold(r, y[0], unshaped.is_some()) {
+            // Regulation while another joint moves (from the start when none does).
+            let from = refs
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| i != j)
+                .filter_map(|(_, r)| first_change(r))
+                .min()
+                .unwrap_or(0);
+            m.hold = Some(hold_metrics(t, y, from));
+        } else {
+            m.moves = move_metrics(t, r, y);
+            m.worst_move = worst_move(&m.moves);
+            let travel = m
+                .moves
+                .iter()
+                .fold(0.0_f64, |a, mv| a.max((mv.target - mv.from).abs()));
+            m.shaped = shaped_by_rad.is_some_and(|s| s > SHAPED_FRACTION * travel);
+            m.steps = step_responses(t, unshaped.unwrap_or(r), y, SETTLING_BAND);
+            m.worst = worst_step(&m.steps);
+        }
+        joints.push(m);
     }
 
     let window = settled_window(t, &joints);
@@ -117,6 +244,11 @@ pub fn evaluate(run: &Run) -> Result<Metrics, EvalError> {
             None => acc,
         })
     });
+    let arrived = arrived_window(t, &joints);
+    let after_from = arrived
+        .as_ref()
+        .and_then(|w| w.first())
+        .map(|piece| t[piece.start]);
     let strains = run
         .columns
         .iter()
@@ -127,11 +259,23 @@ pub fn evaluate(run: &Run) -> Result<Metrics, EvalError> {
                 Some(w) => residual(s, w),
                 None => (None, None),
             };
+            let after_arrival_rms = arrived.as_ref().and_then(|w| residual(s, w).0);
+            let noise_sigma = noise
+                .iter()
+                .find(|(name, _)| *name == c.name)
+                .map(|(_, sigma)| *sigma);
             StrainMetrics {
                 name: c.name.clone(),
                 from_s,
                 rms,
                 peak,
+                after_arrival_from_s: after_from,
+                after_arrival_rms,
+                noise_sigma,
+                residual_sigma: match (after_arrival_rms, noise_sigma) {
+                    (Some(r), Some(sigma)) if sigma > 0.0 => Some(r / sigma),
+                    _ => None,
+                },
             }
         })
         .collect();
@@ -180,12 +324,41 @@ fn settled_window(t: &[f64], joints: &[JointMetrics]) -> Option<Vec<std::ops::Ra
             *a &= b;
         }
     }
+    Some(pieces(&settled))
+}
+
+/// The sample ranges after the planned arrival: where every moving joint is on the plateau of
+/// a move it has arrived at (held joints always are). `None` when a joint moves without ever
+/// arriving (a reference that never rests).
+fn arrived_window(t: &[f64], joints: &[JointMetrics]) -> Option<Vec<std::ops::Range<usize>>> {
+    let mut arrived = vec![true; t.len()];
+    for j in joints.iter().filter(|j| j.hold.is_none()) {
+        if j.moves.is_empty() {
+            return None;
+        }
+        for (k, &tk) in t.iter().enumerate() {
+            // On the plateau of the latest move started by tk.
+            let on_plateau = j
+                .moves
+                .iter()
+                .rev()
+                .find(|mv| mv.t_move <= tk)
+                .is_some_and(|mv| tk >= mv.t_arrival);
+            arrived[k] &= on_plateau;
+        }
+    }
+    Some(pieces(&arrived))
+}
+
+/// The maximal runs of `true` in `mask`.
+fn pieces(mask: &[bool]) -> Vec<std::ops::Range<usize>> {
+    let n = mask.len();
     let mut pieces = Vec::new();
     let mut k = 0;
     while k < n {
-        if settled[k] {
+        if mask[k] {
             let start = k;
-            while k < n && settled[k] {
+            while k < n && mask[k] {
                 k += 1;
             }
             pieces.push(start..k);
@@ -193,7 +366,7 @@ fn settled_window(t: &[f64], joints: &[JointMetrics]) -> Option<Vec<std::ops::Ra
             k += 1;
         }
     }
-    Some(pieces)
+    pieces
 }
 
 /// RMS and peak of s − s̄ over the window, s̄ the mean of each piece; `None` for an empty window.
@@ -221,6 +394,37 @@ impl Metrics {
     pub fn scalars(&self) -> Vec<(String, Option<f64>)> {
         let mut out = Vec::new();
         for j in &self.joints {
+            if let Some(h) = &j.hold {
+                out.push((
+                    format!("hold_excursion_rad[{}]", j.joint),
+                    Some(h.excursion_rad),
+                ));
+                out.push((
+                    format!("rms_tip_error_rad[{}]", j.joint),
+                    Some(j.rms_tip_error_rad),
+                ));
+                continue;
+            }
+            let w = j.worst_move.as_ref();
+            let moves: [(&str, Option<f64>); 5] = [
+                (
+                    "peak_tracking_error_rad",
+                    w.map(|w| w.peak_tracking_error_rad),
+                ),
+                (
+                    "rms_tracking_error_rad",
+                    w.map(|w| w.rms_tracking_error_rad),
+                ),
+                ("arrival_error_rad", w.map(|w| w.arrival_error_rad)),
+                ("move_overshoot_pct", w.map(|w| w.overshoot_pct)),
+                (
+                    "settle_1pct_after_arrival_s",
+                    w.and_then(|w| w.settle_1pct_after_arrival_s),
+                ),
+            ];
+            for (name, v) in moves {
+                out.push((format!("{name}[{}]", j.joint), v));
+            }
             let s = j.worst.as_ref();
             out.push((
                 format!("rise_time_s[{}]", j.joint),
@@ -242,6 +446,10 @@ impl Metrics {
         for s in &self.strains {
             out.push((format!("residual_strain_rms[{}]", s.name), s.rms));
             out.push((format!("residual_strain_peak[{}]", s.name), s.peak));
+            out.push((
+                format!("residual_strain_sigma[{}]", s.name),
+                s.residual_sigma,
+            ));
         }
         for u in &self.inputs {
             out.push((format!("effort_v2s[{}]", u.name), Some(u.effort_v2s)));

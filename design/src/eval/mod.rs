@@ -1,4 +1,5 @@
-//! Evaluation of runs: step metrics, vibration, effort, goals and robustness statistics.
+//! Evaluation of runs: tracking of the planned moves, regulation of held joints, step metrics,
+//! vibration, effort, goals and robustness statistics.
 //!
 //! ```
 //! use design::eval::step_metrics;
@@ -14,15 +15,20 @@
 mod error;
 mod goals;
 mod metrics;
+mod moves;
 pub mod report;
 mod robust;
 mod step;
 
 pub use error::EvalError;
-pub use goals::{GoalRow, Goals, check, format_table};
+pub use goals::{GOAL_NAMES, GoalRow, Goals, check, format_table};
 pub use metrics::{
-    InputMetrics, JointMetrics, Metrics, SETTLING_BAND, StrainMetrics, evaluate, is_strain,
-    tip_columns,
+    InputMetrics, JointMetrics, Metrics, SETTLING_BAND, SHAPED_FRACTION, StrainMetrics, TipSource,
+    evaluate, evaluate_with, gauge_noise, is_strain, tip_columns,
+};
+pub use moves::{
+    ARRIVAL_BAND, HOLD_OFFSET_RAD, HoldMetrics, MoveMetrics, WorstMove, is_hold, move_metrics,
+    worst_move,
 };
 pub use robust::{MetricStats, format_stats, percentile, stats_of, summarize};
 pub use step::{

@@ -153,10 +153,54 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
     }
 }
 
-/// The metrics of a run: one table per joints, strain gauges and inputs (empty ones left out).
-pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
+/// The moves and holds of a run: one row per planned move or held joint.
+fn moves_block(m: &Metrics) -> Block {
     let mut rows = Vec::new();
     for j in &m.joints {
+        let tip = format!("{} ({:?})", j.tip, j.tip_source).to_lowercase();
+        if let Some(h) = &j.hold {
+            let mut row = vec![j.joint.clone(), tip.clone(), "hold".into()];
+            row.extend(std::iter::repeat_n("–".to_string(), 6));
+            row.push(sci(Some(h.excursion_rad)));
+            rows.push(row);
+        }
+        for (i, mv) in j.moves.iter().enumerate() {
+            rows.push(vec![
+                j.joint.clone(),
+                tip.clone(),
+                format!("{} of {}", i + 1, j.moves.len()),
+                num(Some(mv.t_arrival)),
+                sci(Some(mv.peak_tracking_error_rad)),
+                sci(Some(mv.rms_tracking_error_rad)),
+                sci(Some(mv.arrival_error_rad)),
+                num(Some(mv.overshoot_pct)),
+                num(mv.settle_1pct_after_arrival_s),
+                "–".into(),
+            ]);
+        }
+    }
+    table(
+        &[
+            "joint",
+            "tip",
+            "move",
+            "planned arrival [s]",
+            "peak tracking error [rad]",
+            "RMS tracking error [rad]",
+            "arrival error [rad]",
+            "overshoot [%]",
+            "inside ±1 % after [s]",
+            "hold excursion [rad]",
+        ],
+        rows,
+    )
+}
+
+/// The metrics of a run: one table per moves, steps, strain gauges and inputs (empty ones left
+/// out).
+pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
+    let mut rows = Vec::new();
+    for j in m.joints.iter().filter(|j| j.hold.is_none()) {
         if j.steps.is_empty() {
             let mut row = vec![j.joint.clone(), "no step".into()];
             row.extend(std::iter::repeat_n("–".to_string(), 5));
@@ -176,7 +220,8 @@ pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
             ]);
         }
     }
-    let mut out = vec![table(
+    let mut out = vec![moves_block(m)];
+    out.push(table(
         &[
             "joint",
             "step",
@@ -188,7 +233,7 @@ pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
             "RMS tip error [rad]",
         ],
         rows,
-    )];
+    ));
     if !m.strains.is_empty() {
         out.push(table(
             &[
@@ -196,10 +241,25 @@ pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
                 "window from [s]",
                 "residual RMS",
                 "residual peak",
+                "after arrival from [s]",
+                "after arrival RMS",
+                "noise σ",
+                "RMS / σ",
             ],
             m.strains
                 .iter()
-                .map(|s| vec![s.name.clone(), num(s.from_s), sci(s.rms), sci(s.peak)])
+                .map(|s| {
+                    vec![
+                        s.name.clone(),
+                        num(s.from_s),
+                        sci(s.rms),
+                        sci(s.peak),
+                        num(s.after_arrival_from_s),
+                        sci(s.after_arrival_rms),
+                        sci(s.noise_sigma),
+                        num(s.residual_sigma),
+                    ]
+                })
                 .collect(),
         ));
     }

@@ -83,21 +83,7 @@ pub fn step_metrics(t: &[f64], r: &[f64], y: &[f64], band: f64) -> Option<StepMe
         (0.0, None)
     };
 
-    let outside = (0..t.len()).rev().find(|&k| (e(k) - 1.0).abs() > band);
-    let settling_time = match outside {
-        None => Some(0.0),
-        Some(k) if k + 1 == t.len() => None,
-        Some(k) => {
-            let level = (e(k) - 1.0).signum() * band;
-            let (fa, fb) = (e(k) - 1.0 - level, e(k + 1) - 1.0 - level);
-            let frac = if fa != fb {
-                (fa / (fa - fb)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            Some(t[k] + frac * (t[k + 1] - t[k]) - t0)
-        }
-    };
+    let settling_time = settle_instant(t, &|k| e(k) - 1.0, band).map(|ts| ts - t0);
 
     Some(StepMetrics {
         t_step: t0,
@@ -110,9 +96,30 @@ pub fn step_metrics(t: &[f64], r: &[f64], y: &[f64], band: f64) -> Option<StepMe
     })
 }
 
+/// The instant from which |dev| ≤ band to the end of the record: the last exit from the band,
+/// interpolated linearly, or `t[0]` when dev never leaves it; `None` when it is still outside
+/// at the last sample.
+pub(super) fn settle_instant(t: &[f64], dev: &dyn Fn(usize) -> f64, band: f64) -> Option<f64> {
+    let outside = (0..t.len()).rev().find(|&k| dev(k).abs() > band);
+    match outside {
+        None => t.first().copied(),
+        Some(k) if k + 1 == t.len() => None,
+        Some(k) => {
+            let level = dev(k).signum() * band;
+            let (fa, fb) = (dev(k) - level, dev(k + 1) - level);
+            let frac = if fa != fb {
+                (fa / (fa - fb)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            Some(t[k] + frac * (t[k + 1] - t[k]))
+        }
+    }
+}
+
 /// Vertex of the parabola through samples k−1, k, k+1 (uniform spacing assumed locally);
 /// the sample itself at either end of the record.
-fn refine_peak(t: &[f64], e: &dyn Fn(usize) -> f64, k: usize) -> (f64, f64) {
+pub(super) fn refine_peak(t: &[f64], e: &dyn Fn(usize) -> f64, k: usize) -> (f64, f64) {
     if k == 0 || k + 1 >= t.len() {
         return (t[k], e(k));
     }

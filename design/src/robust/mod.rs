@@ -17,7 +17,7 @@
 //! * the estimator started at the operating point x0 with z = 0 (it believes the arm undeflected
 //!   and at rest), instead of the bumpless fit.
 
-use crate::eval::{MetricStats, Metrics, evaluate, summarize};
+use crate::eval::{MetricStats, Metrics, evaluate_with, gauge_noise, summarize};
 use crate::simulate::{SimError, SimSpec, simulate_to_run};
 use ctl::{Artifact, Reference, ReferenceContext};
 use model::Rig;
@@ -200,10 +200,11 @@ pub fn robustness(rig: &Rig, art: &Artifact, spec: &RobustSpec) -> Result<Study,
                 .column("payload_est")
                 .and_then(|c| c.last().copied())
                 .unwrap_or(f64::NAN);
-            trial.metrics = evaluate(&run).map_err(|e| SimError::Mismatch {
-                rig: rig.name.clone(),
-                what: format!("trial {i}: {e}"),
-            })?;
+            trial.metrics =
+                evaluate_with(&run, &gauge_noise(&plant)).map_err(|e| SimError::Mismatch {
+                    rig: rig.name.clone(),
+                    what: format!("trial {i}: {e}"),
+                })?;
             Ok(trial)
         })
         .collect();

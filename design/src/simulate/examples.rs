@@ -72,6 +72,8 @@ fn p_loop(rig: &Rig, ex: &ServoExample) -> Result<Run, SimError> {
         states: (1..=nq).map(|i| sig(&format!("q{i}"), "1")).collect(),
         controlled: vec![sig("tip1", "rad"), sig("tip1_rate", "rad/s")],
         sched: Vec::new(),
+        unshaped: vec![],
+        truth: vec![],
     };
     let mut w = RunWriter::new(Vec::new(), schema)?;
     let mut y = vec![0.0; sim.measurements().len()];
@@ -89,10 +91,12 @@ fn p_loop(rig: &Rig, ex: &ServoExample) -> Result<Run, SimError> {
         w.write_row(&RunRow {
             t,
             refs: &[r],
+            unshaped: &[],
             y: &x[..1],
             u: &u,
             xhat: &x[nj..ndof],
             yc: &[tip[0], tip_rate],
+            truth: &[],
             sched: &[],
             fault: 0,
             payload_est: rig.payload,

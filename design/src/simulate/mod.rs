@@ -14,12 +14,14 @@ use crate::run::{RunRow, RunSchema, RunWriter};
 use ctl::{Artifact, Reference, Runner};
 use model::{Rig, SimRig};
 
+mod columns;
 mod examples;
 mod linear;
 mod payload_example;
 mod sink;
 mod writer_thread;
 
+pub use columns::run_schema;
 pub use examples::{ServoExample, flex_example, servo_example};
 pub use linear::{LinearSim, simulate_linear};
 pub use payload_example::payload_panel;
@@ -213,8 +215,9 @@ fn check_fit(rig: &Rig, sim: &SimRig, art: &Artifact) -> Result<(), SimError> {
 }
 
 /// Simulates `rig` under the controller `art` following `reference`, handing every sample to
-/// `out` (a [`RunWriter`], or a [`WriterThread`] around one, of [`RunSchema::from_artifact`]'s
-/// columns). An error of `out` stops the simulation.
+/// `out` (a [`RunWriter`], or a [`WriterThread`] around one, of [`run_schema`]'s columns, or of
+/// [`RunSchema::from_artifact`]'s without the truth and the unshaped reference). An error of
+/// `out` stops the simulation.
 pub fn simulate<S: RowSink>(
     rig: &Rig,
     art: &Artifact,
@@ -294,6 +297,7 @@ pub fn simulate<S: RowSink>(
         true_tip: Vec::with_capacity(samples.saturating_mul(joints)),
     };
     let mut tip = vec![0.0; joints];
+    let (with_unshaped, mut truth) = sink_extras(rig, &sim, out.schema())?;
     let period_ns = ctl::runner::period_ns(ts);
     for k in 0..samples {
         // The daemon's clock arithmetic, so that the reference sees the same t as on the rig.
@@ -314,6 +318,10 @@ pub fn simulate<S: RowSink>(
         sim.read(&mut y);
         sim.tip_angles(&mut tip);
         summary.true_tip.extend_from_slice(&tip);
+        if !truth.is_empty() {
+            truth[..joints].copy_from_slice(&tip);
+            truth[joints..].copy_from_slice(&sim.state()[joints..sim.arm().ndof]);
+        }
         if k == 0 {
             runner.start(&y);
             if let Some(x) = &spec.estimator_start {
@@ -340,10 +348,16 @@ pub fn simulate<S: RowSink>(
         out.push(&RunRow {
             t,
             refs: runner.reference(),
+            unshaped: if with_unshaped {
+                runner.reference_unshaped()
+            } else {
+                &[]
+            },
             y: &y,
             u: &u,
             xhat: c.estimate(),
             yc: c.controlled(),
+            truth: &truth,
             sched: c.scheduling_point(),
             fault: summary.faults,
             payload_est: c.payload_estimate(),
@@ -354,6 +368,20 @@ pub fn simulate<S: RowSink>(
     Ok(summary)
 }
 
+/// Whether the sink's schema has the unshaped reference, and a buffer for its truth columns
+/// (empty when it has none): they must be the plant's, [`run_schema`]'s.
+fn sink_extras(rig: &Rig, sim: &SimRig, schema: &RunSchema) -> Result<(bool, Vec<f64>), SimError> {
+    let ndof = sim.arm().ndof;
+    let truth = schema.truth.len();
+    if truth != 0 && truth != ndof {
+        return Err(SimError::Mismatch {
+            rig: rig.name.clone(),
+            what: format!("{truth} true-value columns, the plant has {ndof} coordinates"),
+        });
+    }
+    Ok((!schema.unshaped.is_empty(), vec![0.0; truth]))
+}
+
 /// [`simulate`] into memory, read back as a [`crate::run::Run`] (for evaluation and robustness).
 pub fn simulate_to_run(
     rig: &Rig,
@@ -362,7 +390,7 @@ pub fn simulate_to_run(
     spec: &SimSpec,
 ) -> Result<(crate::run::Run, SimSummary), SimError> {
     sample_count_in_memory(spec.duration, art.ts)?;
-    let mut w = RunWriter::new(Vec::new(), RunSchema::from_artifact(art))?;
+    let mut w = RunWriter::new(Vec::new(), run_schema(rig, art)?)?;
     let summary = simulate(rig, art, reference, spec, &mut w)?;
     let text = String::from_utf8(w.into_inner()?).unwrap_or_default();
     Ok((crate::run::Run::parse(&text, "simulation")?, summary))

@@ -21,11 +21,11 @@ pub const BATCH_ROWS: usize = 1024;
 /// Full batches that may wait for the writer before the simulation waits.
 const IN_FLIGHT: usize = 2;
 
-/// Where a row's values sit in its stretch of a batch: t, the six groups of
+/// Where a row's values sit in its stretch of a batch: t, the eight groups of
 /// [`RunRow::groups`], then the fault word, the payload estimate and its confidence.
 #[derive(Debug, Clone, Copy)]
 struct Layout {
-    lens: [usize; 6],
+    lens: [usize; 8],
 }
 
 impl Layout {
@@ -46,7 +46,7 @@ impl Layout {
     /// The row stored in `flat` (one `row_len` stretch).
     fn row<'a>(&self, flat: &'a [f64]) -> RunRow<'a> {
         let (&t, mut rest) = flat.split_first().expect("a row starts with t");
-        let [refs, y, u, xhat, yc, sched] = self.lens.map(|n| {
+        let [refs, unshaped, y, u, xhat, yc, truth, sched] = self.lens.map(|n| {
             let (values, tail) = rest.split_at(n);
             rest = tail;
             values
@@ -57,10 +57,12 @@ impl Layout {
         RunRow {
             t,
             refs,
+            unshaped,
             y,
             u,
             xhat,
             yc,
+            truth,
             sched,
             fault: fault as u32,
             payload_est,
@@ -171,6 +173,9 @@ impl<W: Write + Send + 'static> RowSink for WriterThread<W> {
             self.send()?;
         }
         Ok(())
+    }
+    fn schema(&self) -> &RunSchema {
+        &self.schema
     }
 }
 

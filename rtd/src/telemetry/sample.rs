@@ -160,10 +160,12 @@ impl Sample {
         ctl::run::RunRow {
             t: self.t_ns as f64 / 1e9,
             refs: &self.reference[..n_j],
+            unshaped: &[],
             y: &self.y[..(self.n_y as usize).min(MAX_Y)],
             u: &self.u[..(self.n_u as usize).min(MAX_U)],
             xhat: &self.x_hat[..(self.n_x as usize).min(MAX_X)],
             yc: &self.y_c[..2 * n_j],
+            truth: &[],
             sched: &self.sched[..(self.n_s as usize).min(MAX_S)],
             fault: self.fault,
             payload_est: self.payload_est,
