@@ -110,8 +110,9 @@ fn a_tip_that_lags_the_planned_move_by_a_delay() {
     );
     assert!(j.hold.is_none());
     assert_eq!(j.moves.len(), 1, "{:?}", j.moves);
-    let mv = j.moves[0];
-    assert!((mv.t_move - T0).abs() < 1e-12 && (mv.t_arrival - (T0 + T)).abs() < 1e-12);
+    let mv = j.moves[0].tracking;
+    let (t_move, t_arrival) = (j.moves[0].t_move, j.moves[0].t_arrival);
+    assert!((t_move - T0).abs() < 1e-12 && (t_arrival - (T0 + T)).abs() < 1e-12);
     assert!((mv.peak_tracking_error_rad - v * d).abs() < 1e-12, "{mv:?}");
     // The left-rectangle sum over the first d of the move is off by O(DT/d) of that part, which
     // is d/(3T) of the whole: 1e-3 relative bounds it.
@@ -149,7 +150,7 @@ fn a_known_overshoot_after_the_arrival() {
         strain: 0.0,
     });
     let m = evaluate(&run).unwrap();
-    let mv = m.joints[0].moves[0];
+    let mv = m.joints[0].moves[0].tracking;
     assert!((mv.overshoot_pct - 100.0 * a / A).abs() < 1e-6, "{mv:?}");
     assert!(mv.peak_tracking_error_rad < 1e-12 && mv.arrival_error_rad < 1e-12);
     let tau = w * (1.0 - (0.01 * A / a).asin() / std::f64::consts::PI);
@@ -252,7 +253,7 @@ fn a_step_is_measured_against_the_unshaped_step() {
         "{s:?}"
     );
     // The planned move is the ramp: followed exactly.
-    assert!(j.moves[0].peak_tracking_error_rad < 1e-12);
+    assert!(j.moves[0].tracking.peak_tracking_error_rad < 1e-12);
 
     // Without the unshaped column the steps are measured against the logged reference.
     let plain = run_of(3000, |t| Sample {

@@ -156,11 +156,11 @@ fn format_joint(j: &JointMetrics) -> String {
             mv.t_move,
             mv.t_arrival,
             mv.target - mv.from,
-            e(Some(mv.peak_tracking_error_rad)),
-            e(Some(mv.rms_tracking_error_rad)),
-            e(Some(mv.arrival_error_rad)),
-            mv.overshoot_pct,
-            f(mv.settle_1pct_after_arrival_s)
+            e(Some(mv.tracking.peak_tracking_error_rad)),
+            e(Some(mv.tracking.rms_tracking_error_rad)),
+            e(Some(mv.tracking.arrival_error_rad)),
+            mv.tracking.overshoot_pct,
+            f(mv.tracking.settle_1pct_after_arrival_s)
         );
     }
     s += &format!(

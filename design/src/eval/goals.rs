@@ -162,13 +162,10 @@ pub fn check(metrics: &Metrics, goals: &Goals) -> Vec<GoalRow> {
             | "overshoot_pct"
             | "settle_1pct_after_arrival_s" => {
                 for j in moving() {
-                    let v = j.worst_move.as_ref().and_then(|w| match key {
-                        "peak_tracking_error_rad" => Some(w.peak_tracking_error_rad),
-                        "rms_tracking_error_rad" => Some(w.rms_tracking_error_rad),
-                        "arrival_error_rad" => Some(w.arrival_error_rad),
-                        "overshoot_pct" => Some(w.overshoot_pct),
-                        _ => w.settle_1pct_after_arrival_s,
-                    });
+                    let v = j
+                        .worst_move
+                        .as_ref()
+                        .and_then(|w| w.worst.named().into_iter().find(|(n, _)| *n == key)?.1);
                     let why = if j.worst_move.is_none() {
                         "no move"
                     } else {

@@ -29,8 +29,8 @@
 
 use super::EvalError;
 use super::moves::{
-    HoldMetrics, MoveMetrics, WorstMove, first_change, hold_metrics, is_hold, move_metrics,
-    worst_move,
+    HoldMetrics, MoveMetrics, Tracking, WorstMove, first_change, hold_metrics, is_hold,
+    move_metrics, worst_move,
 };
 use super::step::{StepMetrics, WorstStep, step_responses, worst_step};
 use crate::run::{Role, Run};
@@ -38,6 +38,15 @@ use serde::Serialize;
 
 /// Settling band of the settling time: 2 %.
 pub const SETTLING_BAND: f64 = 0.02;
+
+/// The metric names of a joint without a move (their values are undefined).
+const NO_MOVE: Tracking = Tracking {
+    peak_tracking_error_rad: 0.0,
+    rms_tracking_error_rad: 0.0,
+    arrival_error_rad: 0.0,
+    overshoot_pct: 0.0,
+    settle_1pct_after_arrival_s: None,
+};
 
 /// A shaper that moved the reference by more than this fraction of the largest travel shaped it.
 pub const SHAPED_FRACTION: f64 = 1e-3;
@@ -405,25 +414,14 @@ impl Metrics {
                 ));
                 continue;
             }
-            let w = j.worst_move.as_ref();
-            let moves: [(&str, Option<f64>); 5] = [
-                (
-                    "peak_tracking_error_rad",
-                    w.map(|w| w.peak_tracking_error_rad),
-                ),
-                (
-                    "rms_tracking_error_rad",
-                    w.map(|w| w.rms_tracking_error_rad),
-                ),
-                ("arrival_error_rad", w.map(|w| w.arrival_error_rad)),
-                ("move_overshoot_pct", w.map(|w| w.overshoot_pct)),
-                (
-                    "settle_1pct_after_arrival_s",
-                    w.and_then(|w| w.settle_1pct_after_arrival_s),
-                ),
-            ];
-            for (name, v) in moves {
-                out.push((format!("{name}[{}]", j.joint), v));
+            if let Some(w) = &j.worst_move {
+                for (name, v) in w.worst.named() {
+                    out.push((format!("{name}[{}]", j.joint), v));
+                }
+            } else {
+                for (name, _) in NO_MOVE.named() {
+                    out.push((format!("{name}[{}]", j.joint), None));
+                }
             }
             let s = j.worst.as_ref();
             out.push((
@@ -431,7 +429,7 @@ impl Metrics {
                 s.and_then(|s| s.rise_time),
             ));
             out.push((
-                format!("overshoot_pct[{}]", j.joint),
+                format!("step_overshoot_pct[{}]", j.joint),
                 s.map(|s| s.overshoot_pct),
             ));
             out.push((

@@ -27,8 +27,8 @@ pub use metrics::{
     evaluate, evaluate_with, gauge_noise, is_strain, tip_columns,
 };
 pub use moves::{
-    ARRIVAL_BAND, HOLD_OFFSET_RAD, HoldMetrics, MoveMetrics, WorstMove, is_hold, move_metrics,
-    worst_move,
+    ARRIVAL_BAND, HOLD_OFFSET_RAD, HoldMetrics, MoveMetrics, Tracking, WorstMove, is_hold,
+    move_metrics, worst_move,
 };
 pub use robust::{MetricStats, format_stats, percentile, stats_of, summarize};
 pub use step::{

@@ -40,13 +40,9 @@ pub const ARRIVAL_BAND: f64 = 0.01;
 /// on the shipped vertical rigs at the start 39 mrad (1DOF) and 51 mrad (2DOF shoulder).
 pub const HOLD_OFFSET_RAD: f64 = 0.1;
 
-/// The metrics of one planned move. Times are absolute (s).
+/// How the tip followed one planned move, or the worst over several (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct MoveMetrics {
-    pub t_move: f64,
-    pub t_arrival: f64,
-    pub from: f64,
-    pub target: f64,
+pub struct Tracking {
     pub peak_tracking_error_rad: f64,
     pub rms_tracking_error_rad: f64,
     pub arrival_error_rad: f64,
@@ -55,16 +51,43 @@ pub struct MoveMetrics {
     pub settle_1pct_after_arrival_s: Option<f64>,
 }
 
+impl Tracking {
+    /// Every metric under its goal's name, in the goals' order.
+    pub fn named(&self) -> [(&'static str, Option<f64>); 5] {
+        [
+            (
+                "peak_tracking_error_rad",
+                Some(self.peak_tracking_error_rad),
+            ),
+            ("rms_tracking_error_rad", Some(self.rms_tracking_error_rad)),
+            ("arrival_error_rad", Some(self.arrival_error_rad)),
+            ("overshoot_pct", Some(self.overshoot_pct)),
+            (
+                "settle_1pct_after_arrival_s",
+                self.settle_1pct_after_arrival_s,
+            ),
+        ]
+    }
+}
+
+/// The metrics of one planned move. Times are absolute (s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MoveMetrics {
+    pub t_move: f64,
+    pub t_arrival: f64,
+    pub from: f64,
+    pub target: f64,
+    #[serde(flatten)]
+    pub tracking: Tracking,
+}
+
 /// The worst of a joint's moves, metric by metric (a settling time undefined in any move is
 /// undefined here).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WorstMove {
     pub moves: usize,
-    pub peak_tracking_error_rad: f64,
-    pub rms_tracking_error_rad: f64,
-    pub arrival_error_rad: f64,
-    pub overshoot_pct: f64,
-    pub settle_1pct_after_arrival_s: Option<f64>,
+    #[serde(flatten)]
+    pub worst: Tracking,
 }
 
 /// The regulation of a joint told to hold.
@@ -122,11 +145,13 @@ pub fn move_metrics(t: &[f64], r: &[f64], y: &[f64]) -> Vec<MoveMetrics> {
                 t_arrival,
                 from,
                 target,
-                peak_tracking_error_rad: peak_tracking,
-                rms_tracking_error_rad: rms_tracking,
-                arrival_error_rad: (y[s.plateau] - target).abs(),
-                overshoot_pct: overshoot,
-                settle_1pct_after_arrival_s: settle,
+                tracking: Tracking {
+                    peak_tracking_error_rad: peak_tracking,
+                    rms_tracking_error_rad: rms_tracking,
+                    arrival_error_rad: (y[s.plateau] - target).abs(),
+                    overshoot_pct: overshoot,
+                    settle_1pct_after_arrival_s: settle,
+                },
             })
         })
         .collect()
@@ -134,17 +159,20 @@ pub fn move_metrics(t: &[f64], r: &[f64], y: &[f64]) -> Vec<MoveMetrics> {
 
 /// The worst of `moves`; `None` without any.
 pub fn worst_move(moves: &[MoveMetrics]) -> Option<WorstMove> {
-    let max = |f: &dyn Fn(&MoveMetrics) -> f64| moves.iter().map(f).fold(0.0, f64::max);
+    let max =
+        |f: &dyn Fn(&Tracking) -> f64| moves.iter().map(|m| f(&m.tracking)).fold(0.0, f64::max);
     (!moves.is_empty()).then(|| WorstMove {
         moves: moves.len(),
-        peak_tracking_error_rad: max(&|m| m.peak_tracking_error_rad),
-        rms_tracking_error_rad: max(&|m| m.rms_tracking_error_rad),
-        arrival_error_rad: max(&|m| m.arrival_error_rad),
-        overshoot_pct: max(&|m| m.overshoot_pct),
-        settle_1pct_after_arrival_s: moves
-            .iter()
-            .map(|m| m.settle_1pct_after_arrival_s)
-            .try_fold(0.0_f64, |a, v| v.map(|v| a.max(v))),
+        worst: Tracking {
+            peak_tracking_error_rad: max(&|m| m.peak_tracking_error_rad),
+            rms_tracking_error_rad: max(&|m| m.rms_tracking_error_rad),
+            arrival_error_rad: max(&|m| m.arrival_error_rad),
+            overshoot_pct: max(&|m| m.overshoot_pct),
+            settle_1pct_after_arrival_s: moves
+                .iter()
+                .map(|m| m.tracking.settle_1pct_after_arrival_s)
+                .try_fold(0.0_f64, |a, v| v.map(|v| a.max(v))),
+        },
     })
 }
 

@@ -170,11 +170,11 @@ fn moves_block(m: &Metrics) -> Block {
                 tip.clone(),
                 format!("{} of {}", i + 1, j.moves.len()),
                 num(Some(mv.t_arrival)),
-                sci(Some(mv.peak_tracking_error_rad)),
-                sci(Some(mv.rms_tracking_error_rad)),
-                sci(Some(mv.arrival_error_rad)),
-                num(Some(mv.overshoot_pct)),
-                num(mv.settle_1pct_after_arrival_s),
+                sci(Some(mv.tracking.peak_tracking_error_rad)),
+                sci(Some(mv.tracking.rms_tracking_error_rad)),
+                sci(Some(mv.tracking.arrival_error_rad)),
+                num(Some(mv.tracking.overshoot_pct)),
+                num(mv.tracking.settle_1pct_after_arrival_s),
                 "–".into(),
             ]);
         }

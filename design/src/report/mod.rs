@@ -7,7 +7,7 @@
 use crate::eval::report::{
     Block, Document, goals_block, margins_block, metrics_blocks, stats_block,
 };
-use crate::eval::{Goals, check, evaluate};
+use crate::eval::{Goals, check, evaluate_with, gauge_noise};
 use crate::plot::{
     artifact_loop, bode_data, draw_bode, draw_pole_map, draw_time, log_grid, margins,
     schedule_pole_sets, time_panels,
@@ -286,7 +286,7 @@ pub fn report(
 
     // Evaluation.
     doc.push(Block::Heading(2, "Evaluation against the goals".into()));
-    let metrics = evaluate(&run)?;
+    let metrics = evaluate_with(&run, &gauge_noise(&rig))?;
     let rows = check(&metrics, &goals);
     let goals_pass = rows.iter().all(|r| r.pass);
     doc.push(goals_block(&rows));
