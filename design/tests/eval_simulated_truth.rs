@@ -164,3 +164,30 @@ fn simulate_then_evaluate_judges_the_true_tip_and_the_held_joint() {
         4
     );
 }
+
+/// The in-memory run (`RunCollector`, no text) is the file's run read back, bit for bit.
+#[test]
+fn the_in_memory_run_is_the_written_file_read_back() {
+    let rig = model::load_rig(&cfg("rig1dof-horizontal.toml")).unwrap();
+    let art = art_1dof();
+    let ctx = ReferenceContext::for_rig(art, &rig.envelope());
+    let spec = SimSpec::new(0.5, 5);
+    let reference = || Reference::parse("step:0.5@0.1", &ctx).unwrap();
+    let (run, _) = simulate_to_run(&rig, art, reference(), &spec).unwrap();
+    let schema = design::simulate::run_schema(&rig, art).unwrap();
+    let mut w = design::run::RunWriter::new(Vec::new(), schema).unwrap();
+    design::simulate::simulate(&rig, art, reference(), &spec, &mut w).unwrap();
+    let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+    let file = Run::parse(&text, "file").unwrap();
+    assert_eq!(run.columns, file.columns);
+    assert_eq!(run.schema, file.schema);
+    assert_eq!(run.len(), 500);
+    let bits = |r: &Run| -> Vec<Vec<u64>> {
+        r.data
+            .iter()
+            .map(|c| c.iter().map(|v| v.to_bits()).collect())
+            .collect()
+    };
+    assert!(bits(&run) == bits(&file));
+    assert_eq!(run.column("true_tip1"), file.column("true_tip1"));
+}

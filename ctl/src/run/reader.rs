@@ -139,6 +139,46 @@ impl Run {
         })
     }
 
+    /// A run from its schema and its samples, column by column in [`RunSchema::columns`]'
+    /// order: what [`Run::parse`] gives for the file a [`super::RunWriter`] writes of them (its
+    /// numbers read back bit for bit), without formatting and parsing the text. Refused with
+    /// [`RunError::RowShape`] when the columns are not the schema's or not all of one length.
+    pub fn from_columns(
+        schema: RunSchema,
+        data: Vec<Vec<f64>>,
+        path: &str,
+    ) -> Result<Run, RunError> {
+        let columns = schema.columns();
+        if data.len() != columns.len() {
+            return Err(RunError::RowShape {
+                group: "columns",
+                found: data.len(),
+                expected: columns.len(),
+            });
+        }
+        let n = data.first().map_or(0, Vec::len);
+        if let Some(short) = data.iter().find(|c| c.len() != n) {
+            return Err(RunError::RowShape {
+                group: "samples of a column",
+                found: short.len(),
+                expected: n,
+            });
+        }
+        let index = columns
+            .iter()
+            .enumerate()
+            .map(|(c, col)| (col.name.clone(), c))
+            .collect();
+        Ok(Run {
+            path: path.into(),
+            schema,
+            columns,
+            data,
+            cut: None,
+            index,
+        })
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.data.first().map_or(0, Vec::len)

@@ -6,11 +6,14 @@
 //! advance the plant by T_s (zero-order hold). A fault latches: from then on the output is the
 //! safe 0 V and the fault word keeps its bits, as the daemon does.
 //!
-//! Every sample's row goes to a [`RowSink`]: a [`RunWriter`] formats it on the spot (in memory,
-//! for evaluation and tests); `design simulate` hands it to a [`WriterThread`], which formats and
-//! writes the file beside the simulation, the same bytes.
+//! Every sample's row goes to a [`RowSink`]: a [`RunWriter`] formats it on the spot; a
+//! [`RunCollector`] keeps it as columns (in memory, for evaluation, robustness and tests: the run
+//! the file reads back as, without the text); `design simulate` hands it to a [`WriterThread`],
+//! which formats and writes the file beside the simulation, the same bytes.
+//!
+//! [`RunWriter`]: crate::run::RunWriter
 
-use crate::run::{RunRow, RunSchema, RunWriter};
+use crate::run::{RunRow, RunSchema};
 use ctl::{Artifact, Reference, Runner};
 use model::{Rig, SimRig};
 
@@ -25,7 +28,7 @@ pub use columns::run_schema;
 pub use examples::{ServoExample, flex_example, servo_example};
 pub use linear::{LinearSim, simulate_linear};
 pub use payload_example::payload_panel;
-pub use sink::RowSink;
+pub use sink::{RowSink, RunCollector};
 pub use writer_thread::{BATCH_ROWS, WriterThread};
 
 /// What can go wrong before or while simulating.
@@ -88,8 +91,8 @@ pub fn sample_count(duration: f64, ts: f64) -> Result<usize, SimError> {
     Ok(n as usize)
 }
 
-/// Most samples of a simulation held in memory as a whole run ([`simulate_to_run`]: the CSV
-/// text and then its columns, ≈ 1.2 KB a sample for the 2DOF rig): 200 s at 1 kHz, ≈ 0.25 GB.
+/// Most samples of a simulation held in memory as a whole run ([`simulate_to_run`]: its columns,
+/// 8 B a value, ≈ 0.4 KB a sample for the 2DOF rig on 3 modes): 200 s at 1 kHz, ≈ 0.1 GB.
 pub const MAX_IN_MEMORY_SAMPLES: usize = 200_000;
 
 /// [`sample_count`] for a run kept in memory: at most [`MAX_IN_MEMORY_SAMPLES`].
@@ -215,7 +218,7 @@ fn check_fit(rig: &Rig, sim: &SimRig, art: &Artifact) -> Result<(), SimError> {
 }
 
 /// Simulates `rig` under the controller `art` following `reference`, handing every sample to
-/// `out` (a [`RunWriter`], or a [`WriterThread`] around one, of [`run_schema`]'s columns, or of
+/// `out` (a [`crate::run::RunWriter`], a [`RunCollector`], or a [`WriterThread`] around one, of [`run_schema`]'s columns, or of
 /// [`RunSchema::from_artifact`]'s without the truth and the unshaped reference). An error of
 /// `out` stops the simulation.
 pub fn simulate<S: RowSink>(
@@ -382,16 +385,16 @@ fn sink_extras(rig: &Rig, sim: &SimRig, schema: &RunSchema) -> Result<(bool, Vec
     Ok((!schema.unshaped.is_empty(), vec![0.0; truth]))
 }
 
-/// [`simulate`] into memory, read back as a [`crate::run::Run`] (for evaluation and robustness).
+/// [`simulate`] into memory as a [`crate::run::Run`] of [`run_schema`]'s columns (for
+/// evaluation and robustness): the run the file would read back as, without its text.
 pub fn simulate_to_run(
     rig: &Rig,
     art: &Artifact,
     reference: Reference,
     spec: &SimSpec,
 ) -> Result<(crate::run::Run, SimSummary), SimError> {
-    sample_count_in_memory(spec.duration, art.ts)?;
-    let mut w = RunWriter::new(Vec::new(), run_schema(rig, art)?)?;
-    let summary = simulate(rig, art, reference, spec, &mut w)?;
-    let text = String::from_utf8(w.into_inner()?).unwrap_or_default();
-    Ok((crate::run::Run::parse(&text, "simulation")?, summary))
+    let samples = sample_count_in_memory(spec.duration, art.ts)?;
+    let mut run = RunCollector::new(run_schema(rig, art)?, samples);
+    let summary = simulate(rig, art, reference, spec, &mut run)?;
+    Ok((run.into_run("simulation")?, summary))
 }
