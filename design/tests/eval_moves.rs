@@ -341,3 +341,23 @@ fn a_constant_reference_is_a_hold_unless_it_is_a_step_from_the_start() {
     assert!(held(0.0, false) && held(0.09, false) && held(0.2, true));
     assert!(!held(0.11, false));
 }
+
+/// The tip starts 50 mrad below a reference that holds, then moves by 0.2 rad: without the
+/// unshaped reference the first plateau counts as a move from the tip's start (50 mrad is ≥ 20 %
+/// of the later change, as a step at t = 0 of a synthetic run); a simulated run starts its
+/// reference at the measured joint, so there it is where the arm stood, and only the move counts.
+#[test]
+fn a_simulated_run_s_first_plateau_is_not_a_move() {
+    let moves = |unshaped: bool| {
+        let r = |t: f64| 0.3 + (0.2 / T * (t - T0)).clamp(0.0, 0.2);
+        let run = run_of(2000, |t| Sample {
+            r: vec![r(t)],
+            unshaped: unshaped.then(|| vec![r(t)]),
+            estimate: vec![r(t) - 0.05],
+            truth: None,
+            strain: 0.0,
+        });
+        evaluate(&run).unwrap().joints[0].moves.len()
+    };
+    assert_eq!((moves(false), moves(true)), (2, 1));
+}

@@ -233,6 +233,11 @@ pub fn evaluate_with(run: &Run, noise: &[(String, f64)]) -> Result<Metrics, Eval
             m.hold = Some(hold_metrics(t, y, from));
         } else {
             m.moves = move_metrics(t, r, y);
+            // A simulated run starts its reference at the measured joint: its first plateau is
+            // where the arm stood (a vertical tip's sag below it), not a move.
+            if unshaped.is_some() {
+                m.moves.retain(|mv| mv.t_arrival > t[0]);
+            }
             m.worst_move = worst_move(&m.moves);
             let travel = m
                 .moves
