@@ -23,7 +23,8 @@
 //! Per strain gauge also, after the planned arrival — the samples where every moving joint is on
 //! the plateau of a move it has arrived at (the whole run when no joint moves): the RMS of s − s̄
 //! the same way, and that RMS over the gauge's noise σ (`noise_std` of the rig's sensor, given
-//! with [`evaluate_with`]; the measured strain carries that noise, so a still arm scores ≈ 1).
+//! with [`evaluate_with`]; the measured strain carries that noise, so a perfectly still arm
+//! scores 1).
 //!
 //! Per input u_i: control effort Σ u_i²·Δt (V²·s) and peak |u_i| (V).
 

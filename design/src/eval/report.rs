@@ -201,8 +201,13 @@ fn moves_block(m: &Metrics) -> Block {
 pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
     let mut rows = Vec::new();
     for j in m.joints.iter().filter(|j| j.hold.is_none()) {
+        // Which step: the unshaped one when the run has it, and how far the limits shaped it.
+        let against = match (j.shaped, j.shaped_by_rad) {
+            (true, Some(by)) => format!("{} (shaped by {by:.4} rad)", j.step_reference),
+            _ => j.step_reference.clone(),
+        };
         if j.steps.is_empty() {
-            let mut row = vec![j.joint.clone(), "no step".into()];
+            let mut row = vec![j.joint.clone(), against.clone(), "no step".into()];
             row.extend(std::iter::repeat_n("–".to_string(), 5));
             row.push(sci(Some(j.rms_tip_error_rad)));
             rows.push(row);
@@ -210,6 +215,7 @@ pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
         for (i, s) in j.steps.iter().enumerate() {
             rows.push(vec![
                 j.joint.clone(),
+                against.clone(),
                 format!("{} of {}", i + 1, j.steps.len()),
                 num(Some(s.t_step)),
                 num(s.rise_time),
@@ -224,6 +230,7 @@ pub fn metrics_blocks(m: &Metrics) -> Vec<Block> {
     out.push(table(
         &[
             "joint",
+            "against",
             "step",
             "at [s]",
             "rise time [s]",
