@@ -31,6 +31,8 @@ enum Command {
     Robustness(cmd::robustness::RobustnessArgs),
     /// A Markdown and HTML report of a design (model, certificate, figures, evaluation, robustness).
     Report(cmd::report::ReportArgs),
+    /// Search the design weights against the design file's goals, robustly; write the tuned file.
+    Tune(cmd::tune::TuneArgs),
     /// The classic lab figures: `servo` (friction on/off) and `flex` (one vs two modes).
     Example(cmd::example::ExampleArgs),
 }
@@ -48,5 +50,6 @@ pub fn main() -> ExitCode {
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Report(a) => cmd::report::run(a),
         Command::Example(a) => cmd::example::run(a),
+        Command::Tune(a) => cmd::tune::run(a),
     }
 }

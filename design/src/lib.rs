@@ -11,3 +11,4 @@ pub use ctl::run;
 pub mod report;
 pub mod robust;
 pub mod simulate;
+pub mod tune;

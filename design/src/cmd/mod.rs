@@ -12,6 +12,7 @@ pub mod report;
 pub mod robustness;
 pub mod simulate;
 pub mod synth;
+pub mod tune;
 
 use nalgebra::{DMatrix, DVector};
 use std::process::ExitCode;
