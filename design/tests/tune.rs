@@ -11,7 +11,8 @@
 mod shipped;
 
 use design::synth::{Design, synth_rig};
-use design::tune::{TuneSpec, Tuned, Verdict, tune};
+use design::tune::judge::EFFORT_WEIGHT;
+use design::tune::{TuneSpec, Tuned, Verdict, judge, tune};
 use shipped::cfg;
 use std::path::PathBuf;
 use std::process::Command;
@@ -75,12 +76,23 @@ fn a_deliberately_bad_start_is_improved_strictly_by_raising_q_p() {
         best.values[0],
         start.values[0]
     );
-    // The best's score is its worst scenario's violation plus the effort term: no scenario
-    // that ran is hidden from it.
-    for s in &best.judgement.scenarios {
-        assert!(s.violation <= best.judgement.score, "{s:?}");
+    // The best's score is its worst scenario's violation plus the effort term: no scenario is
+    // hidden from it.
+    let sc = &best.judgement.scenarios;
+    assert_eq!(sc.len(), 3);
+    let worst = sc.iter().map(|s| s.violation).fold(0.0, f64::max);
+    let effort = sc.iter().map(|s| s.effort).fold(0.0, f64::max);
+    assert!(effort > 0.0 && effort < 1.0, "{effort}");
+    assert_eq!(best.judgement.score, worst + EFFORT_WEIGHT * effort);
+    // Each violation is the worst value / bound of its run.
+    for s in sc {
+        let v = s
+            .goals
+            .iter()
+            .map(|g| g.value.unwrap() / g.bound)
+            .fold(0.0, f64::max);
+        assert_eq!(s.violation, v, "{s:?}");
     }
-    assert_eq!(best.judgement.scenarios.len(), 3);
 }
 
 #[test]
@@ -101,14 +113,29 @@ fn the_shipped_start_is_never_made_worse() {
     }
     // A cut candidate is one that cannot beat the incumbent it was polled around: here, the
     // start (a single iteration) — its lower bound reached the start's score.
-    for c in &t.result.candidates[1..] {
-        if c.judgement.verdict == Verdict::Cut {
-            assert!(
-                c.judgement.score >= t.start().judgement.score,
-                "#{}",
-                c.index
-            );
-        }
+    let cut: Vec<_> = t.result.candidates[1..]
+        .iter()
+        .filter(|c| c.judgement.verdict == Verdict::Cut)
+        .collect();
+    for c in &cut {
+        assert!(
+            c.judgement.score >= t.start().judgement.score,
+            "#{}",
+            c.index
+        );
+    }
+    // And the cut was right: judged in full, none of them is better than the start.
+    let all: Vec<usize> = (0..t.problem.scenarios.len()).collect();
+    for c in cut.iter().take(3) {
+        let (_, d) = t.space.text(&c.x).unwrap();
+        let full = judge(&t.problem, &d, f64::INFINITY, &all).unwrap();
+        assert!(
+            full.score >= c.judgement.score,
+            "#{}: full score {} below its cut bound {}",
+            c.index,
+            full.score,
+            c.judgement.score
+        );
     }
 }
 
