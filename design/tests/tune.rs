@@ -117,6 +117,7 @@ fn the_shipped_start_is_never_made_worse() {
         .iter()
         .filter(|c| c.judgement.verdict == Verdict::Cut)
         .collect();
+    assert!(!cut.is_empty(), "some of the polls are cut short");
     for c in &cut {
         assert!(
             c.judgement.score >= t.start().judgement.score,
