@@ -100,7 +100,7 @@ pub fn text(t: &Tuned) -> String {
         "score: the worst over scenarios of value/goal (≤ 1: that goal met) + {EFFORT_WEIGHT} × worst RMS input / limit\n\n"
     );
     // The table of the best few, and the start.
-    let mut head = format!("{:>5} ", "#");
+    let mut head = format!("{:>8} ", "#");
     for n in &names {
         head += &format!("{n:>10} ");
     }
@@ -114,7 +114,7 @@ pub fn text(t: &Tuned) -> String {
     head += &format!("{:>10}\n", "score");
     s += &head;
     let row = |c: &Candidate, tag: &str| {
-        let mut r = format!("{:>5} ", format!("{tag}{}", c.index));
+        let mut r = format!("{:>8} ", format!("{tag}{}", c.index));
         for v in &c.values {
             r += &format!("{v:>10.3e} ");
         }
@@ -132,7 +132,7 @@ pub fn text(t: &Tuned) -> String {
     }
     let start = t.start();
     s += &if start.judgement.complete() {
-        row(start, "start ")
+        row(start, "start #")
     } else {
         format!(
             "start {}: score {:.4} ({})\n",
