@@ -21,7 +21,7 @@ use std::process::ExitCode;
 pub struct TuneArgs {
     /// The rig description.
     pub rig: PathBuf,
-    /// The design file to start from; its [goals] are the aim.
+    /// The design file to start from; its `[goals]` are the aim.
     #[arg(long, value_name = "DESIGN_TOML")]
     pub design: PathBuf,
     /// Where to write the tuned design file.

@@ -2,11 +2,11 @@
 //!
 //! The weights of §19.5 (`q_p`, `q_v`, `q_i`, `r`, per joint where the file gives lists) and the
 //! process noise `q_w` are searched in log₁₀ ([`space`]) by an adaptive coordinate search
-//! ([`search`]). Each candidate is synthesised as `design synth` would and judged on the
+//! ([`mod@search`]). Each candidate is synthesised as `design synth` would and judged on the
 //! nonlinear plant with one more mode per link than the design model, sensor noise on, over the
-//! payload range with the online estimator on ([`judge`]): its score is the worst normalised goal
-//! violation over the scenarios plus a small effort term, and ≤ 1 means every goal is met
-//! everywhere. The result is the input design file with the weights replaced ([`edit`]), which
+//! payload range with the online estimator on ([`mod@judge`]): its score is the worst normalised
+//! goal violation (value / bound) over the scenarios plus a small effort term; a worst violation
+//! ≤ 1 means every goal is met in every scenario. The result is the input design file with the weights replaced ([`edit`]), which
 //! `design synth` reads as it is.
 //!
 //! ```no_run
