@@ -68,6 +68,16 @@ fn a_deliberately_bad_start_is_improved_strictly_by_raising_q_p() {
         best.judgement.score,
         start.judgement.score
     );
+    // Not a fit to one noise realisation: on fresh sensor noise the best is still better.
+    let v = &t.validation;
+    assert_ne!(v.seed, t.problem.seed);
+    assert!(v.start.complete() && v.best.complete());
+    assert!(
+        v.best.score < 0.9 * v.start.score,
+        "fresh noise: best {} vs start {}",
+        v.best.score,
+        v.start.score
+    );
     // The remedy is the physical one: more weight on the tip error.
     assert_eq!(t.space.params[0].name(), "q_p");
     assert!(
@@ -182,6 +192,7 @@ fn same_seed_same_result_whatever_the_thread_count() {
     let again = tune(&spec(&p, 21, 1)).unwrap();
     let first = bad_start();
     assert_eq!(first.text, again.text);
+    assert_eq!(first.validation.best, again.validation.best);
     assert_eq!(first.result.candidates.len(), again.result.candidates.len());
     for (a, b) in first.result.candidates.iter().zip(&again.result.candidates) {
         assert_eq!(a.values, b.values, "#{}", a.index);

@@ -17,7 +17,8 @@ use std::process::ExitCode;
     met), plus a small effort term. The output is the design file with only the weights replaced.\n\
     Exit status: 0 written (the report says whether the goals are met), 2 bad input.\n\
     JSON keys: output, rig, design, reference, duration_s, seed, plant_modes_per_link, scenarios,\n\
-    params, candidates, iterations, time_s, start, best, goals_met, top, pareto, notes.")]
+    params, candidates, iterations, time_s, start, best, goals_met, validation {seed, start_score,\n\
+    best_score, best_goals_met}, top, pareto, notes.")]
 pub struct TuneArgs {
     /// The rig description.
     pub rig: PathBuf,

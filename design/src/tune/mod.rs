@@ -111,7 +111,21 @@ pub struct Tuned {
     pub result: SearchResult,
     /// The tuned design file (the best candidate's).
     pub text: String,
+    /// The start and the best judged again in full on fresh sensor noise
+    /// ([`VALIDATION_SEED_OFFSET`]): that the improvement is not a fit to one noise realisation.
+    pub validation: Validation,
     pub elapsed: Duration,
+}
+
+/// The seed of the validation runs is the search's plus this.
+pub const VALIDATION_SEED_OFFSET: u64 = 1000;
+
+/// The start and the best on fresh noise.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    pub seed: u64,
+    pub start: Judgement,
+    pub best: Judgement,
 }
 
 impl Tuned {
@@ -150,12 +164,22 @@ pub fn tune(spec: &TuneSpec) -> Result<Tuned, TuneError> {
     }
     let result = search(&problem, &space, &spec.search)?;
     let best = &result.candidates[result.best];
-    let (text, _) = space.text(&best.x)?;
+    let (text, best_design) = space.text(&best.x)?;
+    let mut fresh = problem.clone();
+    fresh.seed = problem.seed.wrapping_add(VALIDATION_SEED_OFFSET);
+    let all: Vec<usize> = (0..fresh.scenarios.len()).collect();
+    let (_, start_design) = space.text(&result.candidates[0].x)?;
+    let validation = Validation {
+        seed: fresh.seed,
+        start: judge(&fresh, &start_design, f64::INFINITY, &all)?,
+        best: judge(&fresh, &best_design, f64::INFINITY, &all)?,
+    };
     Ok(Tuned {
         space,
         problem,
         result,
         text,
+        validation,
         elapsed: t0.elapsed(),
     })
 }

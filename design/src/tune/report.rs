@@ -169,6 +169,11 @@ pub fn text(t: &Tuned) -> String {
             "NOT all met"
         }
     );
+    let v = &t.validation;
+    s += &format!(
+        "on fresh sensor noise (seed {}): best {:.4}, start {:.4}\n",
+        v.seed, v.best.score, v.start.score
+    );
     for n in &t.space.notes {
         s += &format!("note: {n}\n");
     }
@@ -225,6 +230,12 @@ pub fn json(t: &Tuned, output: &str) -> String {
         "start": candidate_json(t, t.start()),
         "best": candidate_json(t, best),
         "goals_met": best.judgement.goals_met(),
+        "validation": {
+            "seed": t.validation.seed,
+            "start_score": t.validation.start.score,
+            "best_score": t.validation.best.score,
+            "best_goals_met": t.validation.best.goals_met(),
+        },
         "top": ranked(t).into_iter().take(TABLE_ROWS).map(|c| candidate_json(t, c)).collect::<Vec<_>>(),
         "pareto": pareto(t).into_iter().map(|(c, tr, ef)| json!({
             "index": c.index, TRACKING_METRIC: tr, EFFORT_METRIC: ef, "score": c.judgement.score,
