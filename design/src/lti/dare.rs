@@ -23,13 +23,15 @@
 //! a Popov–Belevitch–Hautus test names the mode that is not stabilisable or not detectable.
 
 use super::eig::poles;
-use super::{LtiError, check, symmetrize};
+use super::{LtiError, check, dense, symmetrize};
 use nalgebra::{Cholesky, Complex, DMatrix, SVD};
 
 /// Largest accepted relative residual ‖AᵀXA − X − AᵀXB(R+BᵀXB)⁻¹BᵀXA + Q‖_F / ‖X‖_F.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-9;
 const MAX_DOUBLINGS: usize = 80;
 const CHANGE_TOLERANCE: f64 = 1e-14;
+/// Relative accuracy of a Newton correction (it is ≤ 10⁻⁹ of X, so a few digits are enough).
+const STEIN_TOLERANCE: f64 = 1e-8;
 /// Below this relative residual no Newton correction is attempted.
 const REFINE_TARGET: f64 = 1e-13;
 
@@ -89,7 +91,8 @@ pub fn dare(
     };
     let mut x = symmetrize(&(h * scale));
     let mut k = gain(a, b, &r, &x)?;
-    refine(a, b, &q, &r, &mut x, &mut k);
+    // The relative residual of the X returned (the same number as `dare_residual`).
+    let residual = refine(a, b, &q, &r, &mut x, &mut k);
     let closed = a - b * &k;
     let poles = poles(&closed)?;
     let rho = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
@@ -99,7 +102,6 @@ pub fn dare(
             rho,
         }));
     }
-    let residual = dare_residual(a, b, &q, &r, &x);
     if residual.is_nan() || residual > RESIDUAL_TOLERANCE {
         return Err(LtiError::Residual {
             residual,
@@ -116,38 +118,53 @@ pub fn dare(
 }
 
 /// The SDA iteration; returns H_∞ and the number of doublings.
+///
+/// One step: W = I + GH; [Y_A Y_G] = W⁻¹[A G] in one elimination; H ← H + Aᵀ(H·Y_A);
+/// G ← G + (A·Y_G)Aᵀ; A ← A·Y_A. The products go through nalgebra's `gemm` (matrixmultiply)
+/// into buffers allocated once, Aᵀ kept as a copy so that no product is a slow `tr_mul`.
 fn doubling(
     a: &DMatrix<f64>,
     mut g: DMatrix<f64>,
     mut h: DMatrix<f64>,
 ) -> Result<(DMatrix<f64>, usize), LtiError> {
     let n = a.nrows();
-    let id = DMatrix::<f64>::identity(n, n);
     let mut ak = a.clone();
+    let mut at = a.transpose();
+    let mut a_next = DMatrix::<f64>::zeros(n, n);
+    let mut w = DMatrix::<f64>::zeros(n, n);
+    let mut y = DMatrix::<f64>::zeros(n, 2 * n);
+    let mut t = DMatrix::<f64>::zeros(n, n);
+    let mut inc = DMatrix::<f64>::zeros(n, n);
     let mut change = f64::INFINITY;
     for it in 1..=MAX_DOUBLINGS {
-        let w = &id + &g * &h;
-        let lu = w.lu();
-        let w_a = lu.solve(&ak).ok_or(LtiError::Singular {
+        w.gemm(1.0, &g, &h, 0.0);
+        for i in 0..n {
+            w[(i, i)] += 1.0;
+        }
+        y.columns_mut(0, n).copy_from(&ak);
+        y.columns_mut(n, n).copy_from(&g);
+        dense::solve_in_place(&mut w, &mut y).ok_or(LtiError::Singular {
             what: "I + G_k H_k",
         })?;
-        let w_g = lu.solve(&g).ok_or(LtiError::Singular {
-            what: "I + G_k H_k",
-        })?;
-        let h_next = symmetrize(&(&h + ak.tr_mul(&(&h * &w_a))));
-        let g_next = symmetrize(&(&g + &ak * w_g * ak.transpose()));
-        ak = &ak * &w_a;
-        if h_next.iter().chain(g_next.iter()).any(|v| !v.is_finite()) {
+        let (y_a, y_g) = (y.columns(0, n), y.columns(n, n));
+        t.gemm(1.0, &h, &y_a, 0.0);
+        inc.gemm(1.0, &at, &t, 0.0);
+        let (dh, h_norm, h_finite) = dense::add_symmetric(&mut h, &inc);
+        t.gemm(1.0, &ak, &y_g, 0.0);
+        inc.gemm(1.0, &t, &at, 0.0);
+        let (_, _, g_finite) = dense::add_symmetric(&mut g, &inc);
+        a_next.gemm(1.0, &ak, &y_a, 0.0);
+        let (a_norm, a_next_norm) = (ak.norm(), a_next.norm());
+        std::mem::swap(&mut ak, &mut a_next);
+        ak.transpose_to(&mut at);
+        if !(h_finite && g_finite) {
             return Err(LtiError::NoConvergence {
                 iterations: it,
                 change,
             });
         }
-        let h_norm = h_next.norm();
-        change = (&h_next - &h).norm() / h_norm.max(f64::MIN_POSITIVE);
-        h = h_next;
-        g = g_next;
-        if change <= CHANGE_TOLERANCE {
+        change = dh / h_norm.max(f64::MIN_POSITIVE);
+        if settled(change, a_norm, a_next_norm, CHANGE_TOLERANCE) {
             return Ok((h, it));
         }
     }
@@ -170,7 +187,7 @@ fn gain(
     Ok(chol.solve(&(xb.tr_mul(a))))
 }
 
-/// Newton steps on the residual (defect correction): with A_K = A − BK, the correction Δ solves
+/// Newton steps on the residual (defect correction); returns the relative residual of the final X: with A_K = A − BK, the correction Δ solves
 /// the Stein equation A_Kᵀ Δ A_K − Δ + 𝓡(X) = 0 (the Fréchet derivative of the Riccati operator
 /// 𝓡 at X), by Smith's doubling Δ = Σ (A_Kᵀ)^i 𝓡(X) A_K^i. The doubling recursion for X loses
 /// accuracy when A is unstable (A_k grows before it decays); one or two corrections recover it.
@@ -181,51 +198,77 @@ fn refine(
     r: &DMatrix<f64>,
     x: &mut DMatrix<f64>,
     k: &mut DMatrix<f64>,
-) {
+) -> f64 {
     let Some(mut res) = residual_matrix(a, b, q, r, x) else {
-        return;
+        return f64::NAN;
     };
     let mut rel = res.norm() / x.norm().max(f64::MIN_POSITIVE);
     for _ in 0..3 {
         if rel <= REFINE_TARGET {
-            return;
+            break;
         }
         let a_k = a - b * &*k;
         let Some(delta) = stein(&a_k, &res) else {
-            return;
+            break;
         };
         let x_new = symmetrize(&(&*x + delta));
         let Ok(k_new) = gain(a, b, r, &x_new) else {
-            return;
+            break;
         };
         let Some(res_new) = residual_matrix(a, b, q, r, &x_new) else {
-            return;
+            break;
         };
         let rel_new = res_new.norm() / x_new.norm().max(f64::MIN_POSITIVE);
         if rel_new.is_nan() || rel_new >= rel {
-            return;
+            break;
         }
         (*x, *k, res, rel) = (x_new, k_new, res_new, rel_new);
     }
+    rel
 }
 
 /// Smith's squared iteration for Δ = Σ_{i≥0} (Mᵀ)^i W M^i (ρ(M) < 1); None if it does not settle.
+///
+/// Δ is a correction of X of relative size ≈ the residual (≤ 10⁻⁹), so it is needed to a few
+/// digits only: the iteration stops at [`STEIN_TOLERANCE`].
 fn stein(m: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = m.nrows();
     let mut s = w.clone();
     let mut mk = m.clone();
+    let mut mt = m.transpose();
+    let (mut t, mut inc, mut next) = (
+        DMatrix::<f64>::zeros(n, n),
+        DMatrix::<f64>::zeros(n, n),
+        DMatrix::<f64>::zeros(n, n),
+    );
     for _ in 0..MAX_DOUBLINGS {
-        let inc = mk.tr_mul(&(&s * &mk));
-        let inc_norm = inc.norm();
-        s = symmetrize(&(&s + inc));
-        if !inc_norm.is_finite() {
+        t.gemm(1.0, &s, &mk, 0.0);
+        inc.gemm(1.0, &mt, &t, 0.0);
+        let (d, s_norm, finite) = dense::add_symmetric(&mut s, &inc);
+        if !finite {
             return None;
         }
-        if inc_norm <= CHANGE_TOLERANCE * s.norm() {
+        next.gemm(1.0, &mk, &mk, 0.0);
+        let change = d / s_norm.max(f64::MIN_POSITIVE);
+        let (m_norm, m_next_norm) = (mk.norm(), next.norm());
+        std::mem::swap(&mut mk, &mut next);
+        if settled(change, m_norm, m_next_norm, STEIN_TOLERANCE) {
             return Some(s);
         }
-        mk = &mk * &mk;
+        mk.transpose_to(&mut mt);
     }
     None
+}
+
+/// Whether a doubling has settled to `tolerance`, from its last relative change and the norms
+/// of the iteration matrix's power before and after the step (A_k → A_{k+1} for the SDA, M^(2^k)
+/// → M^(2^(k+1)) for Smith's). Each increment is Mᵀ S M with S converging, so once past the
+/// linear phase (change ≤ √tolerance) the next change is ≈ change·(‖M_next‖/‖M‖)²: when that is
+/// below `tolerance` the step that would only confirm convergence is skipped. The residual check
+/// (and Newton's correction) after the doubling stands behind the estimate.
+fn settled(change: f64, m_norm: f64, m_next_norm: f64, tolerance: f64) -> bool {
+    let ratio = m_next_norm / m_norm.max(f64::MIN_POSITIVE);
+    change <= tolerance || (change <= tolerance.sqrt() && change * ratio * ratio <= tolerance)
 }
 
 /// 𝓡(X) = AᵀXA − X − AᵀXB(R+BᵀXB)⁻¹BᵀXA + Q (None if R + BᵀXB is singular).
@@ -240,7 +283,10 @@ fn residual_matrix(
     let s = r + b.tr_mul(&xb);
     let s_inv_bxa = s.lu().solve(&xb.tr_mul(a))?;
     let atxb = a.tr_mul(&xb);
-    Some(symmetrize(&(a.tr_mul(&(x * a)) - x - atxb * s_inv_bxa + q)))
+    // Aᵀ as a copy: `tr_mul` does not go through matrixmultiply.
+    Some(symmetrize(
+        &(a.transpose() * (x * a) - x - atxb * s_inv_bxa + q),
+    ))
 }
 
 /// ‖AᵀXA − X − AᵀXB(R+BᵀXB)⁻¹BᵀXA + Q‖_F / ‖X‖_F (NaN if R + BᵀXB is singular).

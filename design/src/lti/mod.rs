@@ -21,6 +21,7 @@
 pub mod c2d;
 pub mod closed_loop;
 pub mod dare;
+mod dense;
 pub mod disturbance;
 pub mod eig;
 pub mod expm;
