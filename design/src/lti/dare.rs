@@ -135,6 +135,7 @@ fn doubling(
     let mut y = DMatrix::<f64>::zeros(n, 2 * n);
     let mut t = DMatrix::<f64>::zeros(n, n);
     let mut inc = DMatrix::<f64>::zeros(n, n);
+    let mut buf = Vec::new();
     let mut change = f64::INFINITY;
     for it in 1..=MAX_DOUBLINGS {
         w.gemm(1.0, &g, &h, 0.0);
@@ -143,7 +144,7 @@ fn doubling(
         }
         y.columns_mut(0, n).copy_from(&ak);
         y.columns_mut(n, n).copy_from(&g);
-        dense::solve_in_place(&mut w, &mut y).ok_or(LtiError::Singular {
+        dense::solve_in_place(&w, &mut y, &mut buf).ok_or(LtiError::Singular {
             what: "I + G_k H_k",
         })?;
         let (y_a, y_g) = (y.columns(0, n), y.columns(n, n));

@@ -1,80 +1,110 @@
-//! Small dense kernels for the Riccati iterations: in-place elimination on column-major buffers.
+//! Small dense kernels for the Riccati iterations.
 //!
 //! nalgebra's `LU::solve` walks each right-hand side through one matrix view per element, which
-//! at n = 18 costs more than the products around it (a third of a DARE in `perf`). These loops
-//! run straight over contiguous columns, so the compiler vectorises them, and allocate nothing.
+//! at n = 18 costs more than the products around it (a third of a DARE in `perf`). The
+//! elimination here runs straight along contiguous rows, so the compiler vectorises it.
 
 use nalgebra::DMatrix;
 
 /// Solves W·Y = R in place for the square `w` (n×n) and the right-hand sides `rhs` (n×k) by
-/// Gaussian elimination with partial pivoting: on return `rhs` holds Y = W⁻¹R and `w` its LU
-/// factors (row-permuted). `None` if a pivot is zero or not finite (W singular to working
+/// Gaussian elimination with partial pivoting on the augmented [W | R], held row-major in `buf`
+/// (resized as needed, so a caller's loop allocates once): each elimination is one pass along
+/// rows of length ≤ n + k, long enough to vectorise, where column-major storage gives loops of
+/// length ≤ n per column. `None` if a pivot is zero or not finite (W singular to working
 /// precision).
-pub(crate) fn solve_in_place(w: &mut DMatrix<f64>, rhs: &mut DMatrix<f64>) -> Option<()> {
+pub(crate) fn solve_in_place(
+    w: &DMatrix<f64>,
+    rhs: &mut DMatrix<f64>,
+    buf: &mut Vec<f64>,
+) -> Option<()> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { solve_avx2(w, rhs, buf) };
+    }
+    solve(w, rhs, buf)
+}
+
+/// [`solve`] compiled for AVX2: the same operations in the same order (no FMA contraction), so
+/// the same bits, four lanes wide instead of SSE2's two.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn solve_avx2(w: &DMatrix<f64>, rhs: &mut DMatrix<f64>, buf: &mut Vec<f64>) -> Option<()> {
+    solve(w, rhs, buf)
+}
+
+#[inline(always)]
+fn solve(w: &DMatrix<f64>, rhs: &mut DMatrix<f64>, buf: &mut Vec<f64>) -> Option<()> {
     let n = w.nrows();
     debug_assert_eq!(w.ncols(), n);
     debug_assert_eq!(rhs.nrows(), n);
     let k = rhs.ncols();
-    let w = w.as_mut_slice();
-    let y = rhs.as_mut_slice();
+    let m = n + k;
+    buf.clear();
+    buf.resize(n * m, 0.0);
+    for (c, col) in w.as_slice().chunks_exact(n.max(1)).enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            buf[i * m + c] = v;
+        }
+    }
+    for (c, col) in rhs.as_slice().chunks_exact(n.max(1)).enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            buf[i * m + n + c] = v;
+        }
+    }
     for j in 0..n {
         // Pivot: the largest entry of column j at or below the diagonal.
-        let col = &w[j * n..(j + 1) * n];
-        let (p, &piv) = col[j..]
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
-        let p = p + j;
+        let (mut p, mut best) = (j, buf[j * m + j].abs());
+        for i in j + 1..n {
+            let v = buf[i * m + j].abs();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        let piv = buf[p * m + j];
         if !(piv != 0.0 && piv.is_finite()) {
             return None;
         }
         if p != j {
-            for c in 0..n {
-                w.swap(c * n + j, c * n + p);
-            }
-            for c in 0..k {
-                y.swap(c * n + j, c * n + p);
-            }
+            let (top, bottom) = buf.split_at_mut(p * m);
+            top[j * m..(j + 1) * m].swap_with_slice(&mut bottom[..m]);
         }
         let inv = 1.0 / piv;
-        for v in &mut w[j * n + j + 1..(j + 1) * n] {
-            *v *= inv;
-        }
-        // Rank-one update of the trailing columns of W and of every right-hand side.
-        let (head, tail) = w.split_at_mut((j + 1) * n);
-        let l = &head[j * n + j + 1..(j + 1) * n];
-        for c in tail.chunks_exact_mut(n) {
-            eliminate(&mut c[j..], l);
-        }
-        for c in y.chunks_exact_mut(n) {
-            eliminate(&mut c[j..], l);
-        }
-    }
-    // Back substitution with U, column by column of Y.
-    for c in y.chunks_exact_mut(n) {
-        for j in (0..n).rev() {
-            let yj = c[j] / w[j * n + j];
-            c[j] = yj;
-            if yj != 0.0 {
-                let u = &w[j * n..j * n + j];
-                for (v, &u) in c[..j].iter_mut().zip(u) {
-                    *v -= u * yj;
+        let (top, bottom) = buf.split_at_mut((j + 1) * m);
+        let pivot_row = &top[j * m + j + 1..(j + 1) * m];
+        for row in bottom.chunks_exact_mut(m) {
+            let l = row[j] * inv;
+            if l != 0.0 {
+                for (v, &pv) in row[j + 1..].iter_mut().zip(pivot_row) {
+                    *v -= l * pv;
                 }
             }
         }
     }
-    Some(())
-}
-
-/// c[1..] −= l · c[0] (one column of a rank-one update below the pivot row).
-#[inline]
-fn eliminate(c: &mut [f64], l: &[f64]) {
-    let f = c[0];
-    if f != 0.0 {
-        for (v, &l) in c[1..].iter_mut().zip(l) {
-            *v -= l * f;
+    // Back substitution with U on the right-hand-side part of each row.
+    for j in (0..n).rev() {
+        let (top, rest) = buf.split_at_mut(j * m);
+        let row_j = &mut rest[..m];
+        let inv = 1.0 / row_j[j];
+        for v in &mut row_j[n..] {
+            *v *= inv;
+        }
+        let row_j = &row_j[n..];
+        for row in top.chunks_exact_mut(m) {
+            let u = row[j];
+            if u != 0.0 {
+                for (v, &r) in row[n..].iter_mut().zip(row_j) {
+                    *v -= u * r;
+                }
+            }
         }
     }
+    for (c, col) in rhs.as_mut_slice().chunks_exact_mut(n.max(1)).enumerate() {
+        for (i, v) in col.iter_mut().enumerate() {
+            *v = buf[i * m + n + c];
+        }
+    }
+    Some(())
 }
 
 /// m ← m + (inc + incᵀ)/2 for a square `inc`; returns (‖(inc + incᵀ)/2‖_F, ‖m_new‖_F) and
@@ -116,8 +146,8 @@ mod tests {
             let w = DMatrix::from_fn(n, n, |_, _| next());
             let r = DMatrix::from_fn(n, 2 * n + 1, |_, _| next());
             let expect = w.clone().lu().solve(&r).unwrap();
-            let (mut w2, mut y) = (w.clone(), r.clone());
-            solve_in_place(&mut w2, &mut y).unwrap();
+            let mut y = r.clone();
+            solve_in_place(&w, &mut y, &mut Vec::new()).unwrap();
             // Both are backward stable: the residual is at rounding level.
             let res = (&w * &y - &r).norm() / (w.norm() * y.norm());
             assert!(res < 1e-14, "n = {n}: residual {res:e}");
@@ -128,10 +158,10 @@ mod tests {
 
     #[test]
     fn singular_matrix_is_refused() {
-        let mut w = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0]);
-        assert!(solve_in_place(&mut w, &mut DMatrix::identity(3, 3)).is_none());
-        let mut w = DMatrix::from_element(2, 2, f64::NAN);
-        assert!(solve_in_place(&mut w, &mut DMatrix::identity(2, 2)).is_none());
+        let w = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0]);
+        assert!(solve_in_place(&w, &mut DMatrix::identity(3, 3), &mut Vec::new()).is_none());
+        let w = DMatrix::from_element(2, 2, f64::NAN);
+        assert!(solve_in_place(&w, &mut DMatrix::identity(2, 2), &mut Vec::new()).is_none());
     }
 
     #[test]
