@@ -4,7 +4,8 @@
 //! closed-loop run. The true tip angles must agree far below what the pots resolve (quantisation
 //! step 1.8e-4 rad, noise σ = 5e-4 rad), for the shipped 2 modes per link and for 3. Measured
 //! (docs/model.md): exponential RK4, 2 modes, one substep per ms: 2.4e-5 and 3.0e-5 rad (seeds 7
-//! and 3); 3 modes, three substeps: 1.2e-6 rad. Classical RK4 at one substep would give 3.9e-4 rad,
+//! and 3); 3 modes, three substeps: 1.2e-6 rad (exponential), 4.1e-6 rad (classical RK4, which
+//! the default `Integrator::Auto` takes there). Classical RK4 at one substep would give 3.9e-4 rad,
 //! set by the friction-smoothing pole at h·|λ| = 1.87; at its own rule (two substeps) 2.2e-5.
 //! Every measurement (noise-free) must also stay within half its sensor's noise σ: 0.40 and
 //! 0.35 σ (2 modes, a tacho), 0.02 σ (3 modes).

@@ -6,7 +6,8 @@
 //!   horizontal, deflected under gravity; holding that pose needs [`SimRig::u_hold`]).
 //! * [`SimRig::write`]: DAC saturation to its range and quantisation to its bits, then the plant advances
 //!   by dt with u held (zero-order hold) by ⌈dt/h_max⌉ fixed steps of the [`Integrator`]: by default
-//!   RK4 with the friction slope integrated exactly ([`ArmModel::exponential_step`]). h_max is the
+//!   RK4 with the friction slope integrated exactly ([`ArmModel::exponential_step`]), or classical
+//!   RK4 where its own rule admits the same substep ([`Integrator::Auto`]). h_max is the
 //!   minimum over the eigenvalues λ of the linearisation (at payload 0, nominal and maximum; the
 //!   Coulomb slope only for [`Integrator::Rk4`]) of c/|λ|: c in [0.5, 0.65] for oscillatory modes
 //!   by their damping (`modes::rk4_oscillatory`), so the stiffest mode is resolved, and c = 1.0 for
@@ -27,19 +28,25 @@ use std::cell::RefCell;
 /// How [`SimRig::write`] integrates the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
+    /// The substeps of [`Integrator::Exponential`]'s rule, each taken by classical RK4 when RK4's
+    /// own rule admits that substep (it costs ≈ 25 % less per step: no weights to form), else by
+    /// the exponential step. The 3-mode rigs need the same three substeps per millisecond either
+    /// way, the shipped 2-mode 2DOF rig one exponential step where RK4 needs two.
+    #[default]
+    Auto,
     /// Exponential RK4 with the joints' friction slope integrated exactly
     /// ([`ArmModel::exponential_step`]).
-    #[default]
     Exponential,
     /// Classical RK4 ([`ArmModel::rk4_step`]), friction explicit: a reference for accuracy studies.
     Rk4,
 }
 
 impl Integrator {
-    /// The arm's step function of this integrator.
+    /// The arm's step function of this integrator ([`Integrator::Auto`]: the exponential step,
+    /// the one its substep rule is for; [`SimRig::substeps`] tells which one a write takes).
     pub fn step(self) -> ArmStep {
         match self {
-            Integrator::Exponential => ArmModel::exponential_step,
+            Integrator::Auto | Integrator::Exponential => ArmModel::exponential_step,
             Integrator::Rk4 => ArmModel::rk4_step,
         }
     }
@@ -224,9 +231,9 @@ impl SimRig {
         if !(dt.is_finite() && dt > 0.0) {
             return;
         }
-        let nsub = (dt / self.h_max).ceil().max(1.0) as usize;
+        let (integrator, nsub) = self.substeps(dt);
         let h = dt / nsub as f64;
-        let step = self.integrator.step();
+        let step = integrator.step();
         for _ in 0..nsub {
             step(&self.arm, &mut self.ws, &mut self.x, &self.u, &self.dist, h);
         }
@@ -285,12 +292,24 @@ impl SimRig {
         self.h_max
     }
 
+    /// The integrator (never [`Integrator::Auto`]) and the number of substeps that
+    /// [`SimRig::write`] takes to advance by `dt` seconds.
+    pub fn substeps(&self, dt: f64) -> (Integrator, usize) {
+        let nsub = (dt / self.h_max).ceil().max(1.0) as usize;
+        let integrator = match self.integrator {
+            Integrator::Auto if dt / nsub as f64 <= self.h_rule[1] => Integrator::Rk4,
+            Integrator::Auto => Integrator::Exponential,
+            other => other,
+        };
+        (integrator, nsub)
+    }
+
     /// Integrate with `integrator` from now on, at its substep rule (replaces any
     /// [`SimRig::set_max_substep`]).
     pub fn set_integrator(&mut self, integrator: Integrator) {
         self.integrator = integrator;
         self.h_max = match integrator {
-            Integrator::Exponential => self.h_rule[0],
+            Integrator::Auto | Integrator::Exponential => self.h_rule[0],
             Integrator::Rk4 => self.h_rule[1],
         };
     }
