@@ -188,10 +188,11 @@ fn gain(
     Ok(chol.solve(&(xb.tr_mul(a))))
 }
 
-/// Newton steps on the residual (defect correction); returns the relative residual of the final X: with A_K = A − BK, the correction Δ solves
+/// Newton steps on the residual (defect correction): with A_K = A − BK, the correction Δ solves
 /// the Stein equation A_Kᵀ Δ A_K − Δ + 𝓡(X) = 0 (the Fréchet derivative of the Riccati operator
 /// 𝓡 at X), by Smith's doubling Δ = Σ (A_Kᵀ)^i 𝓡(X) A_K^i. The doubling recursion for X loses
 /// accuracy when A is unstable (A_k grows before it decays); one or two corrections recover it.
+/// Returns the relative residual of the final X (NaN if R + BᵀXB is singular).
 fn refine(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
