@@ -17,9 +17,11 @@
 //! lower bound (≥ `cut`), marked [`Verdict::Cut`].
 
 use super::TuneError;
-use crate::eval::{GoalRow, Goals, check, evaluate};
-use crate::run::{Run, RunRow, RunSchema, RunWriter};
-use crate::simulate::{RowSink, SimError, SimSpec, sample_count_in_memory, simulate};
+use crate::eval::{GoalRow, Goals, check, evaluate_with};
+use crate::run::{RunRow, RunSchema};
+use crate::simulate::{
+    RowSink, RunCollector, SimError, SimSpec, run_schema, sample_count_in_memory, simulate,
+};
 use crate::synth::{Design, synth_rig};
 use ctl::{Reference, ReferenceContext};
 use model::Rig;
@@ -77,6 +79,8 @@ pub struct Problem {
     pub scenarios: Vec<Scenario>,
     /// The rig's nominal payload, kg: where the controller starts.
     pub nominal_payload: f64,
+    /// Each strain gauge's noise σ, for the residual strain in σ ([`crate::eval::gauge_noise`]).
+    pub gauge_noise: Vec<(String, f64)>,
 }
 
 impl Problem {
@@ -113,6 +117,7 @@ impl Problem {
             seed,
             scenarios: scenarios(rig.payload),
             nominal_payload: rig.payload,
+            gauge_noise: crate::eval::gauge_noise(&rig),
         })
     }
 }
@@ -252,7 +257,7 @@ fn score_rows(rows: &[GoalRow]) -> (f64, Vec<GoalValue>) {
 /// The rows of a simulation into an in-memory run, watched: a fault, or a peak input whose
 /// violation reaches the cut, stops the simulation (the sink refuses the row and says why).
 struct Watch {
-    writer: RunWriter<Vec<u8>>,
+    run: RunCollector,
     /// Peak-input bound (V) and the cut, if the goals bound the peak input.
     peak_cut: Option<f64>,
     stopped: Option<Stop>,
@@ -279,7 +284,10 @@ impl RowSink for Watch {
             self.stopped = Some(Stop::PeakInput);
             return Err(SimError::WriterStopped);
         }
-        Ok(self.writer.write_row(row)?)
+        self.run.push(row)
+    }
+    fn schema(&self) -> &RunSchema {
+        self.run.schema()
     }
 }
 
@@ -332,7 +340,11 @@ pub fn judge(
             spec.controller_payload = Some(problem.nominal_payload);
         }
         let mut watch = Watch {
-            writer: RunWriter::new(Vec::new(), RunSchema::from_artifact(&art))?,
+            // The full schema: the plant's true tips are judged, not the estimate.
+            run: RunCollector::new(
+                run_schema(&problem.plant, &art)?,
+                (problem.duration / art.ts) as usize + 1,
+            ),
             peak_cut: peak_bound.filter(|b| *b > 0.0).map(|b| b * cut),
             stopped: None,
         };
@@ -356,9 +368,8 @@ pub fn judge(
             (Err(e), _) => return Err(e.into()),
             (Ok(_), _) => {}
         }
-        let text = String::from_utf8(watch.writer.into_inner()?).unwrap_or_default();
-        let run = Run::parse(&text, "simulation").map_err(SimError::from)?;
-        let metrics = evaluate(&run)?;
+        let run = watch.run.into_run("simulation").map_err(SimError::from)?;
+        let metrics = evaluate_with(&run, &problem.gauge_noise)?;
         let (worst, goals) = score_rows(&check(&metrics, &problem.goals));
         let scalars = metrics.scalars();
         let of = |name: &str| {
