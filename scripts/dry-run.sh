@@ -14,11 +14,12 @@ rig=${DRYRUN_RIG:-rig1dof-horizontal}
 seconds=${DRYRUN_SECONDS:-6}
 source scripts/rigs.sh
 design_file=$(design_file_for "$rig")
-# A smooth 0.5 rad move of the shoulder after 0.5 s and back at 3 s (the elbow by 0.3 rad on 2DOF
-# rigs): `design evaluate` measures each move as its own step.
+# A 0.5 rad rest-to-rest move of the shoulder after 0.5 s and back at 3 s (the elbow by 0.3 rad
+# on 2DOF rigs), as fast as the rate limits allow: the moves the design goals are stated for;
+# `design evaluate` judges each against its plan.
 case "$rig" in
-  rig2dof-*) reference="seq:hold;move:0.5@0.5;move:0@3|seq:hold;move:0.3@0.5;move:0@3" ;;
-  *) reference="seq:hold;move:0.5@0.5;move:0@3" ;;
+  rig2dof-*) reference="seq:hold;r2r:0.5,0.73@0.5;r2r:0,0.73@3|seq:hold;r2r:0.3,0.73@0.5;r2r:0,0.73@3" ;;
+  *) reference="seq:hold;r2r:0.5,0.55@0.5;r2r:0,0.55@3" ;;
 esac
 out=out/dry-run
 # The simulated rig has nothing to protect, and a shared or loaded machine (not PREEMPT_RT) misses
@@ -53,5 +54,5 @@ trap - EXIT
 echo "== rtd stats: $(cat "$out/stats.json")"
 echo "== rtd-log:   $(cat "$out/log-summary.json")"
 "$bin/design" plot "$out/run.csv" -o "$out/run.svg"
-"$bin/design" evaluate "$out/run.csv" --goals "$design_file" || echo "(some design goals failed: see the table above)"
+"$bin/design" evaluate "$out/run.csv" --rig "configs/$rig.toml" --goals "$design_file" || echo "(some design goals failed: see the table above)"
 echo "done: $out/ctl.bin $out/run.csv $out/run.svg"

@@ -84,11 +84,11 @@ fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
             "60",
             "--reference",
         ])
-        // Out and back, as scripts/dry-run.sh: each move is evaluated as its own step.
+        // Out and back, as scripts/dry-run.sh: each move is judged against its plan.
         .arg(if art.joint_angle_measurement.len() == 2 {
-            "seq:hold;move:0.5@0.5;move:0@3|seq:hold;move:0.3@0.5;move:0@3"
+            "seq:hold;r2r:0.5,0.73@0.5;r2r:0,0.73@3|seq:hold;r2r:0.3,0.73@0.5;r2r:0,0.73@3"
         } else {
-            "seq:hold;move:0.5@0.5;move:0@3"
+            "seq:hold;r2r:0.5,0.55@0.5;r2r:0,0.55@3"
         })
         // A shared CI machine is not a PREEMPT_RT lab PC: judge tracking, not the kernel.
         .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"])
@@ -124,7 +124,9 @@ fn dry_run_with(rig: &str, design_file: &str, seconds: f64, io: Io) {
     );
 
     let run = design::run::Run::read(&csv).unwrap();
-    let metrics = design::eval::evaluate(&run).unwrap();
+    let rig_model = model::load_rig(&config(&format!("{rig}.toml"))).unwrap();
+    let metrics =
+        design::eval::evaluate_with(&run, &design::eval::gauge_noise(&rig_model)).unwrap();
     let goals = design::eval::Goals::read(&config(design_file)).unwrap();
     let failed: Vec<_> = design::eval::check(&metrics, &goals)
         .into_iter()

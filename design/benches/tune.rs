@@ -33,7 +33,7 @@ fn main() {
     let problem = Problem::new(
         &rig,
         &design,
-        design::tune::DEFAULT_MOVE,
+        &design::tune::goal_move(&model::load_rig(&rig).unwrap().envelope().rate_max),
         spec.duration,
         spec.seed,
     )

@@ -7,7 +7,7 @@
 //! keep the suite fast; the full grids are certified by `design synth`.
 
 use ctl::{Artifact, Axis, AxisVar, Reference, ReferenceContext};
-use design::eval::{Goals, check, evaluate};
+use design::eval::{Goals, check, evaluate_with, gauge_noise};
 use design::lti::closed_loop::{ControllerMatrices, closed_loop_matrix};
 use design::run::{Run, RunSchema, RunWriter};
 use design::simulate::{SimSpec, simulate, simulate_linear, simulate_to_run};
@@ -281,7 +281,7 @@ fn tracks_with_more_modes(rig_name: &str, design: &str, art: &Artifact, referenc
         spec.controller_payload = Some(payload);
         spec.plant_payload = Some(payload);
         let run = run_of(&plant, art, reference, &spec);
-        let m = evaluate(&run).unwrap();
+        let m = evaluate_with(&run, &gauge_noise(&base)).unwrap();
         let rows = check(&m, &goals);
         for r in &rows {
             eprintln!(
@@ -304,7 +304,7 @@ fn default_1dof_horizontal_meets_its_goals_on_three_modes() {
         "rig1dof-horizontal.toml",
         "design-1dof.toml",
         h1(),
-        "step:0.5@0.5",
+        "r2r:0.5,0.55@0.5",
     );
 }
 
@@ -326,7 +326,7 @@ fn default_1dof_vertical_meets_its_goals_on_three_modes() {
         "rig1dof-vertical.toml",
         "design-1dof-vertical.toml",
         v1(),
-        "step:0.5@0.5",
+        "r2r:0.5,0.55@0.5",
     );
 }
 
@@ -336,7 +336,7 @@ fn default_2dof_horizontal_meets_its_goals_on_three_modes() {
         "rig2dof-horizontal.toml",
         "design-2dof.toml",
         h2(),
-        "step:0.5@0.5|step:0.5@0.5",
+        "r2r:0.5,0.73@0.5|r2r:0.5,0.73@0.5",
     );
 }
 
@@ -346,7 +346,7 @@ fn default_2dof_vertical_meets_its_goals_on_three_modes() {
         "rig2dof-vertical.toml",
         "design-2dof-vertical.toml",
         v2(),
-        "step:0.5@0.5|step:0.5@0.5",
+        "r2r:0.5,0.73@0.5|r2r:0.5,0.73@0.5",
     );
 }
 

@@ -31,7 +31,8 @@ pub struct TuneArgs {
     /// Most candidates to judge (each one synthesis and up to one run per scenario).
     #[arg(long, default_value_t = SearchSpec::default().budget)]
     pub budget: usize,
-    /// The reference the goals are stated for (default: move:0.5@0.5 on every joint).
+    /// The reference the goals are stated for (default: r2r:0.5,T@0.5 on every joint, T = 0.5 s or
+    /// the shortest the rig's rate limits allow).
     #[arg(long)]
     pub reference: Option<String>,
     /// Simulated time of each run, s.

@@ -77,7 +77,7 @@ pub enum TuneError {
 pub struct TuneSpec {
     pub rig: PathBuf,
     pub design: PathBuf,
-    /// The reference the goals are stated for; `None`: `move:0.5@0.5` on every joint.
+    /// The reference the goals are stated for; `None`: [`goal_move`] of the rig's rate limits.
     pub reference: Option<String>,
     /// Simulated time of each run, s.
     pub duration: f64,
@@ -87,8 +87,17 @@ pub struct TuneSpec {
 
 /// Default simulated time of a run, s (the goals' runs: a move at 0.5 s, 3.5 s to settle).
 pub const DEFAULT_DURATION: f64 = 4.0;
-/// Default reference of one joint.
-pub const DEFAULT_MOVE: &str = "move:0.5@0.5";
+/// The goals' move: every joint 0.5 rad rest-to-rest from 0.5 s, in 0.5 s or the shortest
+/// duration the slowest joint's rate limit allows (rounded up to 10 ms), all joints at once.
+pub fn goal_move(rate_max: &[f64]) -> String {
+    let travel = 0.5;
+    let shortest = rate_max
+        .iter()
+        .map(|v| ctl::reference::shape::R2R_PEAK_VEL * travel / v)
+        .fold(0.5, f64::max);
+    let duration = (shortest * 100.0 - 1e-9).ceil() / 100.0;
+    vec![format!("r2r:{travel},{duration}@0.5"); rate_max.len()].join("|")
+}
 
 impl TuneSpec {
     pub fn new(rig: impl Into<PathBuf>, design: impl Into<PathBuf>) -> TuneSpec {
@@ -142,11 +151,11 @@ pub fn tune(spec: &TuneSpec) -> Result<Tuned, TuneError> {
     let t0 = Instant::now();
     let design = Design::load(&spec.design)?;
     let space = Space::of(&design)?;
-    let rig_joints = model::load_rig(&spec.rig)?.n_joints();
+    let rig = model::load_rig(&spec.rig)?;
     let reference = spec
         .reference
         .clone()
-        .unwrap_or_else(|| vec![DEFAULT_MOVE; rig_joints].join("|"));
+        .unwrap_or_else(|| goal_move(&rig.envelope().rate_max));
     let problem = Problem::new(&spec.rig, &design, &reference, spec.duration, spec.seed)?;
     // A bad reference, or a design file the rig refuses (limits outside its envelope, a schedule
     // axis it has not), is an error of the input, said once up front, not the worst score of
