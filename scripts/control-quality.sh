@@ -3,7 +3,8 @@
 # with today's law (static map), LQG + input shaping (ZVD) and LQG + model feedforward, on the
 # nonlinear plant with one mode more than the design model, sensor noise on, the true payload at
 # the nominal and 20 % above it (the controller starts at the nominal, estimator on), a 0.5 rad
-# r2r move of every joint at once in 0.5 s or the shortest duration the rig's rate limits allow.
+# r2r move of every joint at once in 0.5 s or the shortest duration the rig's rate limits allow
+# (and on 2DOF rigs the shoulder's alone, the elbow told to hold).
 #
 #   scripts/control-quality.sh [OUT_DIR]      (default: target/control-quality; prints Markdown)
 #
@@ -40,11 +41,15 @@ EOF
   ref="$one"
   [ "$joints" = 2 ] && ref="$one|$one"
   for law in static zvd model; do
-    for case in nominal heavy; do
+    cases="nominal heavy"
+    [ "$joints" = 2 ] && cases="nominal heavy elbow-holds"
+    for case in $cases; do
       payload="$nominal"
       [ "$case" = heavy ] && payload=$(python3 -c "print(1.2 * $nominal)")
+      this_ref="$ref"
+      [ "$case" = elbow-holds ] && this_ref="$one|hold"
       run="$out/$rig-$law-$case.csv"
-      "$design" simulate "configs/$rig.toml" --controller "$out/$rig.bin" --reference "$ref" \
+      "$design" simulate "configs/$rig.toml" --controller "$out/$rig.bin" --reference "$this_ref" \
         --duration 3 --plant-modes $((modes + 1)) --plant-payload "$payload" \
         --feedforward "$law" -o "$run" >/dev/null
       "$design" evaluate "$run" --rig "configs/$rig.toml" --json >"$run.json" || true
@@ -55,7 +60,7 @@ done
 
 python3 - "${rows[@]}" <<'EOF'
 import json, sys
-print("| rig | law | true payload kg | move | peak tracking error mrad | overshoot % | ±1 % from arrival + s | residual strain σ (worst gauge) | held joint | peak u V |")
+print("| rig | law | case, true payload kg | move | peak tracking error mrad | overshoot % | ±1 % from arrival + s | residual strain σ (worst gauge) | held joint | peak u V |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for row in sys.argv[1:]:
     rig, law, case, payload, duration, path = row.split("|")
@@ -69,7 +74,7 @@ for row in sys.argv[1:]:
     u = [i["peak_abs_v"] for i in m["inputs"]]
     holds = [j["hold"] for j in m["joints"] if j.get("hold")]
     hold = " / ".join(f"{h['excursion_rad'] * 1e3:.2f} mrad" for h in holds) if holds else "–"
-    print(f"| {rig} | {law} | {float(payload):.3f} | {duration} s | {worst('peak_tracking_error_rad', 1e3)} | "
+    print(f"| {rig} | {law} | {case} {float(payload):.3f} | {duration} s | {worst('peak_tracking_error_rad', 1e3)} | "
           f"{worst('overshoot_pct')} | {worst('settle_1pct_after_arrival_s')} | "
           f"{max(sig):.2f} | {hold} | {' / '.join(f'{x:.2f}' for x in u)} |")
 EOF
