@@ -331,3 +331,64 @@ fn the_guards_allocate_nothing_tripping_or_not() {
         "both guards tripped: {trips:?}"
     );
 }
+
+/// The runner with the model feedforward (planned derivatives through ff_x, ff_u) and with an
+/// input shaper (the reference sampled once per impulse) allocates nothing per sample.
+#[test]
+fn feedforward_and_input_shaping_allocate_nothing() {
+    let a = ArtifactBuilder::new(6, 1, 4, 1)
+        .axis(AxisVar::Payload, &[0.0, 0.3])
+        .point(|at, pt| {
+            for (k, v) in pt.k_c.data.iter_mut().enumerate() {
+                *v = 0.1 * (k + 1) as f64 * (1.0 + at[0]);
+            }
+            // A lightly damped pair in a_d − b_d·k_c for the shaper to find.
+            pt.a_d.data.iter_mut().for_each(|v| *v = 0.0);
+            let (c, s) = (0.99 * 0.3f64.cos(), 0.99 * 0.3f64.sin());
+            pt.a_d.data[0] = c;
+            pt.a_d.data[1] = -s;
+            pt.a_d.data[6] = s;
+            pt.a_d.data[7] = c;
+            for i in 2..6 {
+                pt.a_d.data[i * 6 + i] = 0.5;
+            }
+            pt.b_d.data.iter_mut().for_each(|v| *v = 0.0);
+            pt.ff_x = ctl::Mat {
+                rows: 6,
+                cols: 5,
+                data: (0..30).map(|k| 1e-3 * 0.01f64.powi(k % 5)).collect(),
+            };
+            pt.ff_u = ctl::Mat {
+                rows: 1,
+                cols: 5,
+                // Falling like a real inverse's terms: the septic's fifth derivative is large.
+                data: vec![1e-3, 1e-4, 1e-6, 1e-8, 1e-10],
+            };
+        })
+        .build();
+    let ctx = ReferenceContext::from_artifact(&a);
+    let mut rng = Rng(5);
+    let ys: Vec<[f64; 4]> = (0..1500)
+        .map(|_| [rng.uniform(-0.5, 0.5), 0.0, 0.0, 0.1])
+        .collect();
+    for f in [ctl::Feedforward::Model, ctl::Feedforward::Zvd] {
+        let spec = "seq:r2r:0.3,0.7@0.1;move:0@0.8;sine:0.1,2@1.2";
+        let mut runner = ctl::Runner::new(&a, Reference::parse(spec, &ctx).unwrap()).unwrap();
+        let mut g = ctl::GuardLimits::defaults_for(&a);
+        g.following_error_max = vec![f64::INFINITY];
+        g.divergence_time = f64::INFINITY;
+        runner.set_guards(&g).unwrap();
+        runner.set_feedforward(f).unwrap();
+        if f == ctl::Feedforward::Zvd {
+            assert_eq!(runner.shaper_impulses().len(), 3, "one mode found");
+        }
+        runner.start(&ys[0]);
+        let mut u = [0.0];
+        let (_, n) = counted(|| {
+            for (k, y) in ys.iter().enumerate() {
+                let _ = runner.step(k as f64 * a.ts, y, &mut u);
+            }
+        });
+        assert_eq!(n, 0, "{n} allocations with the {f} feedforward");
+    }
+}
