@@ -12,10 +12,10 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 /// (a) With k_est = 0 the step is plain arithmetic we can do by hand (values in the comments).
-#[test]
-fn step_equals_hand_computed_values() {
-    let a = ArtifactBuilder::new(2, 1, 2, 1)
-        .point(|_, pt| {
+/// The double integrator of (a), with the feedforward terms `ff` (ff_x, ff_u) if given.
+fn hand_artifact(ff: Option<(Mat, Mat)>) -> Artifact {
+    ArtifactBuilder::new(2, 1, 2, 1)
+        .point(move |_, pt| {
             pt.a_d = Mat::from_rows(&[&[1.0, 0.1], &[0.0, 1.0]]);
             pt.b_d = Mat::from_rows(&[&[0.005], &[0.1]]);
             pt.c_m = Mat::scaled_identity(2, 1.0);
@@ -27,9 +27,17 @@ fn step_equals_hand_computed_values() {
             pt.y0 = vec![0.1, 0.0];
             pt.n_x = Mat::from_rows(&[&[1.0], &[0.0]]);
             pt.n_u = Mat::from_rows(&[&[0.05]]);
+            if let Some((x, u)) = &ff {
+                pt.ff_x = x.clone();
+                pt.ff_u = u.clone();
+            }
         })
-        .build();
-    let mut a = a;
+        .build()
+}
+
+#[test]
+fn step_equals_hand_computed_values() {
+    let mut a = hand_artifact(None);
     a.limits.u_max = vec![0.58];
     let mut c = Controller::new(&a).unwrap();
     let mut u = [0.0];
@@ -112,23 +120,10 @@ fn random_point(rng: &mut Rng, n: usize, m: usize, p: usize, j: usize) -> GridPo
 /// ff_x = [0; 1], ff_u = 0.1, ṙ = 0.4 on the controller of (a) at its first step.
 #[test]
 fn planned_step_equals_hand_computed_values() {
-    let a = ArtifactBuilder::new(2, 1, 2, 1)
-        .point(|_, pt| {
-            pt.a_d = Mat::from_rows(&[&[1.0, 0.1], &[0.0, 1.0]]);
-            pt.b_d = Mat::from_rows(&[&[0.005], &[0.1]]);
-            pt.c_m = Mat::scaled_identity(2, 1.0);
-            pt.c_c = Mat::scaled_identity(2, 1.0);
-            pt.k_c = Mat::from_rows(&[&[2.0, 0.5]]);
-            pt.k_z = Mat::from_rows(&[&[-0.3]]);
-            pt.x0 = vec![0.1, 0.0];
-            pt.u0 = vec![0.2];
-            pt.y0 = vec![0.1, 0.0];
-            pt.n_x = Mat::from_rows(&[&[1.0], &[0.0]]);
-            pt.n_u = Mat::from_rows(&[&[0.05]]);
-            pt.ff_x = Mat::from_rows(&[&[0.0], &[1.0]]);
-            pt.ff_u = Mat::from_rows(&[&[0.1]]);
-        })
-        .build();
+    let a = hand_artifact(Some((
+        Mat::from_rows(&[&[0.0], &[1.0]]),
+        Mat::from_rows(&[&[0.1]]),
+    )));
     let mut c = Controller::new(&a).unwrap();
     assert_eq!(c.dims().k, 1);
     let mut u = [0.0];
