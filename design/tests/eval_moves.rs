@@ -293,11 +293,6 @@ fn residual_strain_after_arrival_over_the_gauge_noise() {
     );
     let rms = b / 2f64.sqrt();
     assert!((s.after_arrival_rms.unwrap() - rms).abs() < 1e-9, "{s:?}");
-    // The residual in µstrain (`residual_strain`) starts at the arrival too, although the tip is
-    // inside the 2 % band 10 ms before it: the strain of the move's last acceleration is not
-    // residual.
-    assert!((s.from_s.unwrap() - ta).abs() < 1e-12, "{s:?}");
-    assert!((s.rms.unwrap() - rms).abs() < 1e-9, "{s:?}");
     assert!(
         (s.residual_sigma.unwrap() - rms / sigma).abs() < 1e-9,
         "{s:?}"

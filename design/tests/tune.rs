@@ -43,12 +43,15 @@ fn spec(design: &PathBuf, budget: usize, threads: usize) -> TuneSpec {
     s
 }
 
-/// q_p 1000× too low: a sluggish tip that lags the move and settles late.
+/// q_p 1000× too low: under the static law (where the feedback alone tracks) a sluggish tip
+/// that lags the move and settles late.
 fn bad_start() -> &'static Tuned {
     static T: OnceLock<Tuned> = OnceLock::new();
     T.get_or_init(|| {
         let p = write_design("bad", &small_design("0.4"));
-        tune(&spec(&p, 21, 2)).unwrap()
+        let mut s = spec(&p, 21, 2);
+        s.feedforward = Some(ctl::Feedforward::Static);
+        tune(&s).unwrap()
     })
 }
 
@@ -189,7 +192,9 @@ fn the_written_file_parses_synthesises_and_keeps_everything_else() {
 #[test]
 fn same_seed_same_result_whatever_the_thread_count() {
     let p = write_design("determinism", &small_design("0.4"));
-    let again = tune(&spec(&p, 21, 1)).unwrap();
+    let mut s = spec(&p, 21, 1);
+    s.feedforward = Some(ctl::Feedforward::Static);
+    let again = tune(&s).unwrap();
     let first = bad_start();
     assert_eq!(first.text, again.text);
     assert_eq!(first.validation.best, again.validation.best);

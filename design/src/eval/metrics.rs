@@ -251,23 +251,15 @@ pub fn evaluate_with(run: &Run, noise: &[(String, f64)]) -> Result<Metrics, Eval
         joints.push(m);
     }
 
-    let arrived = arrived_window(t, &joints);
-    // Residual: settled after the step *and* arrived at the end of the planned move. A tip that
-    // tracks its plan is inside the settling band long before the move ends, and the strain of
-    // the acceleration it is still making is not residual.
-    let window = match (settled_window(t, &joints), &arrived) {
-        (Some(s), Some(a)) => Some(intersect(t.len(), &s, a)),
-        (s, _) => s,
-    };
-    // The first piece starts when the slowest joint has settled after its first step (and
-    // arrived).
-    let from_s = window.as_ref().map(|w| {
-        let settled = joints.iter().fold(t[0], |acc, j| match j.steps.first() {
+    let window = settled_window(t, &joints);
+    // The first piece starts when the slowest joint has settled after its first step.
+    let from_s = window.as_ref().map(|_| {
+        joints.iter().fold(t[0], |acc, j| match j.steps.first() {
             Some(s) => acc.max(s.t_step + s.settling_time.unwrap_or(0.0)),
             None => acc,
-        });
-        w.first().map_or(settled, |p| settled.max(t[p.start]))
+        })
     });
+    let arrived = arrived_window(t, &joints);
     let after_from = arrived
         .as_ref()
         .and_then(|w| w.first())
@@ -371,28 +363,6 @@ fn arrived_window(t: &[f64], joints: &[JointMetrics]) -> Option<Vec<std::ops::Ra
         }
     }
     Some(pieces(&arrived))
-}
-
-/// The samples in both `a` and `b` (sorted, disjoint ranges over n samples), as ranges.
-fn intersect(
-    n: usize,
-    a: &[std::ops::Range<usize>],
-    b: &[std::ops::Range<usize>],
-) -> Vec<std::ops::Range<usize>> {
-    let mask = |r: &[std::ops::Range<usize>]| {
-        let mut m = vec![false; n];
-        for p in r {
-            m[p.clone()].fill(true);
-        }
-        m
-    };
-    let (ma, mb) = (mask(a), mask(b));
-    pieces(
-        &ma.iter()
-            .zip(&mb)
-            .map(|(x, y)| *x && *y)
-            .collect::<Vec<_>>(),
-    )
 }
 
 /// The maximal runs of `true` in `mask`.

@@ -81,6 +81,8 @@ pub struct Problem {
     pub nominal_payload: f64,
     /// Each strain gauge's noise σ, for the residual strain in σ ([`crate::eval::gauge_noise`]).
     pub gauge_noise: Vec<(String, f64)>,
+    /// The feedforward of every run (None: the runner's default).
+    pub feedforward: Option<ctl::Feedforward>,
 }
 
 impl Problem {
@@ -118,6 +120,7 @@ impl Problem {
             scenarios: scenarios(rig.payload),
             nominal_payload: rig.payload,
             gauge_noise: crate::eval::gauge_noise(&rig),
+            feedforward: None,
         })
     }
 }
@@ -334,6 +337,7 @@ pub fn judge(
         let sc = &problem.scenarios[i];
         let mut spec = SimSpec::new(problem.duration, problem.seed.wrapping_add(i as u64));
         spec.plant_payload = Some(sc.plant_payload);
+        spec.feedforward = problem.feedforward;
         if art.payload_estimator.is_none() && art.payload_range().is_some() {
             // Without an estimator the schedule would sit at its first grid value: hold it at
             // the nominal payload, where an operator would set it.

@@ -83,6 +83,8 @@ pub struct TuneSpec {
     pub duration: f64,
     pub seed: u64,
     pub search: SearchSpec,
+    /// The feedforward the candidates run with (None: the runner's default, the model's).
+    pub feedforward: Option<ctl::Feedforward>,
 }
 
 /// Default simulated time of a run, s (the goals' runs: a move at 0.5 s, 3.5 s to settle).
@@ -108,6 +110,7 @@ impl TuneSpec {
             duration: DEFAULT_DURATION,
             seed: 1,
             search: SearchSpec::default(),
+            feedforward: None,
         }
     }
 }
@@ -156,7 +159,8 @@ pub fn tune(spec: &TuneSpec) -> Result<Tuned, TuneError> {
         .reference
         .clone()
         .unwrap_or_else(|| goal_move(&rig.envelope().rate_max));
-    let problem = Problem::new(&spec.rig, &design, &reference, spec.duration, spec.seed)?;
+    let mut problem = Problem::new(&spec.rig, &design, &reference, spec.duration, spec.seed)?;
+    problem.feedforward = spec.feedforward;
     // A bad reference, or a design file the rig refuses (limits outside its envelope, a schedule
     // axis it has not), is an error of the input, said once up front, not the worst score of
     // every candidate. A start that merely fails to stabilise is the search's to improve.
