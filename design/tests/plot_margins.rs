@@ -181,6 +181,16 @@ fn default_1dof_integral_loop_margins_bracket_the_stable_gains() {
         var: ctl::AxisVar::Payload,
         grid: vec![0.1],
     }]);
+    // The weights the file had before the model feedforward (q_p 400, q_v 1, q_i 1e-3, q_w 1e-4):
+    // the loop whose shape the assertions below describe.
+    use design::synth::{PerItem, ProcessNoise};
+    (d.q_p, d.q_v, d.q_i, d.r) = (
+        PerItem::Scalar(400.0),
+        PerItem::Scalar(1.0),
+        PerItem::Scalar(1e-3),
+        PerItem::Scalar(1.0),
+    );
+    d.q_w = ProcessNoise::Velocity(1e-4);
     let art = design::synth::synth_rig(&cfg("rig1dof-horizontal.toml"), &d)
         .unwrap()
         .artifact;

@@ -28,12 +28,33 @@ fn write_design(name: &str, text: &str) -> PathBuf {
 }
 
 /// The shipped 1DOF design on the small grid, with `q_p` as given.
+/// The shipped 1DOF design on a coarser grid, with the weights of the static-law design it had
+/// before the model feedforward (q_v 1, q_i 1e-3, r 1, q_w 1e-4) and the given q_p.
 fn small_design(q_p: &str) -> String {
     let text = std::fs::read_to_string(cfg("design-1dof.toml")).unwrap();
     let grid = "grid = [0.0, 0.05, 0.1, 0.15, 0.2, 0.25]";
-    assert!(text.contains(grid) && text.contains("q_p = 400.0"));
+    assert!(text.contains(grid));
+    let weights = [
+        ("q_p", q_p.to_string()),
+        ("q_v", "1.0".into()),
+        ("q_i", "1.0e-3".into()),
+        ("r", "1.0".into()),
+        ("q_w", "1.0e-4".into()),
+    ];
     text.replace(grid, "grid = [0.0, 0.1, 0.2]")
-        .replace("q_p = 400.0", &format!("q_p = {q_p}"))
+        .lines()
+        .map(|line| {
+            match weights
+                .iter()
+                .find(|(k, _)| line.starts_with(&format!("{k} = ")))
+            {
+                Some((k, v)) => format!("{k} = {v}"),
+                None => line.to_string(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
 }
 
 fn spec(design: &PathBuf, budget: usize, threads: usize) -> TuneSpec {
