@@ -6,7 +6,9 @@ mod common;
 
 use common::Rng;
 use ctl::feedforward::{Mode, check_planned_input, shaper_impulses};
-use ctl::reference::shape::{MIN_JERK, R2R, R2R_PEAK_ACCEL, R2R_PEAK_VEL};
+use ctl::reference::shape::{
+    MIN_JERK, R2R, R2R_4, R2R_5, R2R_PEAK_ACCEL, R2R_PEAK_VEL, profile_peaks,
+};
 use ctl::reference::{Profile, profile_derivative};
 use ctl::testing::ArtifactBuilder;
 use ctl::verify::feedforward::{check, series, stacked};
@@ -102,7 +104,7 @@ fn numeric_derivative(p: &Profile, k: usize, tau: f64) -> f64 {
 
 #[test]
 fn profiles_rest_at_both_ends_and_their_derivatives_are_consistent() {
-    for p in [MIN_JERK, R2R] {
+    for p in [MIN_JERK, R2R, R2R_4, R2R_5] {
         assert_eq!(profile_derivative(&p, 0, 0.0), 0.0);
         assert!((profile_derivative(&p, 0, 1.0) - 1.0).abs() < 1e-12);
         for k in 1..=6 {
@@ -112,23 +114,32 @@ fn profiles_rest_at_both_ends_and_their_derivatives_are_consistent() {
                     profile_derivative(&p, k, tau),
                     numeric_derivative(&p, k, tau),
                 );
+                // Central differences (h = 1e-4): O(h²·s⁽ᵏ⁺²⁾), 1e-5 relative on the undecic's sixth.
                 assert!(
-                    (a - n).abs() < 1e-5 * (1.0 + a.abs()),
+                    (a - n).abs() < 1e-4 * (1.0 + a.abs()),
                     "k={k} τ={tau}: {a} vs {n}"
                 );
             }
         }
     }
-    // The septic rests to the third derivative at both ends; the quintic only to the second.
-    for k in 1..=3 {
-        for tau in [0.0, 1.0] {
-            assert!(
-                profile_derivative(&R2R, k, tau).abs() < 1e-9,
-                "R2R k={k} τ={tau}"
-            );
+    // Each r2r profile rests to its smoothness at both ends, and not one derivative further; the
+    // quintic only to the second.
+    for (p, smooth) in [(R2R, 3), (R2R_4, 4), (R2R_5, 5)] {
+        for k in 1..=smooth {
+            for tau in [0.0, 1.0] {
+                let v = profile_derivative(&p, k, tau);
+                assert!(v.abs() < 1e-9, "smooth {smooth}: k={k} τ={tau}: {v}");
+            }
         }
+        assert!(profile_derivative(&p, smooth + 1, 0.0).abs() > 1.0);
     }
     assert!(profile_derivative(&MIN_JERK, 3, 0.0) > 1.0);
+    // Peak velocities of the smoothsteps: (2n+1)!/(n!² 4ⁿ).
+    for (p, n) in [(R2R, 3u32), (R2R_4, 4), (R2R_5, 5)] {
+        let f = |k: u32| (1..=k).map(f64::from).product::<f64>();
+        let want = f(2 * n + 1) / (f(n) * f(n) * 4f64.powi(n as i32));
+        assert!((profile_peaks(&p).0 - want).abs() < 1e-9, "n={n}");
+    }
     let scan = |k| {
         (0..=100_000)
             .map(|i| profile_derivative(&R2R, k, i as f64 / 1e5).abs())
@@ -179,7 +190,19 @@ fn an_r2r_over_the_rate_or_acceleration_limit_is_refused_naming_it() {
     let e = Reference::parse("r2r:0.5,0.5", &ctx(5.0, Some(15.0))).unwrap_err();
     assert!(e.to_string().contains("safety.accel_max = 15"), "{e}");
     assert!(Reference::parse("r2r:0.5,0.5", &ctx(5.0, Some(15.1))).is_ok());
-    for bad in ["r2r:0.5", "r2r:0.5,0", "r2r:0.5,-1", "r2r:x,1"] {
+    // Smoother profiles peak higher: 0.5 rad in 0.6 s at smoothness 5 peaks at 2.256 rad/s.
+    let e = Reference::parse("r2r:0.5,0.6,5", &ctx(2.0, None)).unwrap_err();
+    assert!(e.to_string().contains("2.256"), "{e}");
+    assert!(Reference::parse("r2r:0.5,0.6", &ctx(2.0, None)).is_ok());
+    for bad in [
+        "r2r:0.5",
+        "r2r:0.5,0",
+        "r2r:0.5,-1",
+        "r2r:x,1",
+        "r2r:0.5,1,2",
+        "r2r:0.5,1,6",
+        "r2r:0.5,1,x",
+    ] {
         assert!(Reference::parse(bad, &ctx(2.0, None)).is_err(), "{bad}");
     }
 }

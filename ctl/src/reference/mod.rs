@@ -18,9 +18,12 @@
 //!           | "move:" TARGET [ "," VMAX [ "," AMAX ] ]
 //!                                          minimum-jerk move; VMAX defaults to the artifact's
 //!                                          rate limit, AMAX to none (or the context's)
-//!           | "r2r:" TARGET "," DURATION   rest-to-rest move that lasts DURATION s (the septic
-//!                                          profile [`shape::R2R`]); refused if it would exceed
-//!                                          the rate or acceleration limit
+//!           | "r2r:" TARGET "," DURATION [ "," SMOOTH ]
+//!                                          rest-to-rest move that lasts DURATION s, its first
+//!                                          SMOOTH (3, 4 or 5; default 3, the septic
+//!                                          [`shape::R2R`]) derivatives at rest at both ends;
+//!                                          refused if it would exceed the rate or acceleration
+//!                                          limit
 //! ```
 //!
 //! Angles are absolute (rad); the shaper clamps them to the joint range less a margin (10 % of

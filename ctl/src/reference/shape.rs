@@ -21,28 +21,64 @@ pub enum Shape {
         vmax: f64,
         amax: Option<f64>,
     },
-    /// Rest-to-rest move to `target` in exactly `duration` s along [`R2R`]: velocity,
-    /// acceleration and jerk are zero at both ends.
-    R2r { target: f64, duration: f64 },
+    /// Rest-to-rest move to `target` in exactly `duration` s along [`r2r_profile`]`(smooth)`:
+    /// the first `smooth` derivatives (3 to 5) are zero at both ends.
+    R2r {
+        target: f64,
+        duration: f64,
+        smooth: u8,
+    },
 }
 
 /// A rest-to-rest profile s(τ), τ ∈ [0, 1], s(0) = 0, s(1) = 1, as polynomial coefficients of
 /// τ⁰, τ¹, …
-pub type Profile = [f64; 8];
+pub type Profile = [f64; 12];
 
 /// The minimum-jerk quintic 10τ³ − 15τ⁴ + 6τ⁵ of `move:`.
-pub const MIN_JERK: Profile = [0.0, 0.0, 0.0, 10.0, -15.0, 6.0, 0.0, 0.0];
+pub const MIN_JERK: Profile = [
+    0.0, 0.0, 0.0, 10.0, -15.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
 
-/// The septic 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ of `r2r:`, zero up to the third derivative at both
-/// ends, so that the model feedforward's velocity, acceleration and jerk terms start and end
-/// without a jump. Peak velocity 35/16·D/T, peak acceleration [`R2R_PEAK_ACCEL`]·D/T².
-pub const R2R: Profile = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
+/// The septic 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ of `r2r:` (smoothness 3, the default), zero up to the
+/// third derivative at both ends, so that the model feedforward's velocity, acceleration and jerk
+/// terms start and end without a jump. Peak velocity 35/16·D/T, peak acceleration
+/// [`R2R_PEAK_ACCEL`]·D/T².
+pub const R2R: Profile = [
+    0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0, 0.0, 0.0, 0.0, 0.0,
+];
+/// Smoothness 4 (zero to the snap): 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹.
+pub const R2R_4: Profile = [
+    0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0, 0.0, 0.0,
+];
+/// Smoothness 5 (zero to the fifth derivative): 462τ⁶ − 1980τ⁷ + 3465τ⁸ − 3080τ⁹ + 1386τ¹⁰ − 252τ¹¹.
+pub const R2R_5: Profile = [
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 462.0, -1980.0, 3465.0, -3080.0, 1386.0, -252.0,
+];
 
 /// Peak of |s′(τ)| of [`R2R`] (at τ = ½).
 pub const R2R_PEAK_VEL: f64 = 35.0 / 16.0;
 
 /// Peak of |s″(τ)| of [`R2R`]: s″ = 420τ²(1−τ)²(1−2τ), largest at τ = ½ − √5/10.
 pub const R2R_PEAK_ACCEL: f64 = 7.513_188_404_399_293;
+
+/// The r2r profile that rests to its `smooth`-th derivative (3, 4 or 5; others: the septic).
+pub fn r2r_profile(smooth: u8) -> &'static Profile {
+    match smooth {
+        4 => &R2R_4,
+        5 => &R2R_5,
+        _ => &R2R,
+    }
+}
+
+/// Peaks of |s′| and |s″| of a profile over τ ∈ [0, 1] (the velocity peak at τ = ½ by symmetry,
+/// the acceleration's found on a fine grid).
+pub fn profile_peaks(p: &Profile) -> (f64, f64) {
+    let v = profile_derivative(p, 1, 0.5).abs();
+    let a = (0..=2000)
+        .map(|i| profile_derivative(p, 2, f64::from(i) / 2000.0).abs())
+        .fold(0.0, f64::max);
+    (v, a)
+}
 
 /// The k-th derivative (k ≥ 0) of the profile `p` at τ.
 pub fn profile_derivative(p: &Profile, k: usize, tau: f64) -> f64 {
@@ -136,9 +172,11 @@ impl Segment {
             Shape::Move { target, .. } if dt >= self.duration => target,
             Shape::Move { target, .. } => s + min_jerk(target - s, self.duration, dt).0,
             Shape::R2r { target, .. } if dt >= self.duration => target,
-            Shape::R2r { target, duration } => {
-                s + (target - s) * profile_derivative(&R2R, 0, dt / duration)
-            }
+            Shape::R2r {
+                target,
+                duration,
+                smooth,
+            } => s + (target - s) * profile_derivative(r2r_profile(smooth), 0, dt / duration),
         }
     }
 
@@ -184,7 +222,11 @@ impl Segment {
             Shape::Move { target, .. } => {
                 profile(&MIN_JERK, target - self.start, self.duration, out)
             }
-            Shape::R2r { target, duration } => profile(&R2R, target - self.start, duration, out),
+            Shape::R2r {
+                target,
+                duration,
+                smooth,
+            } => profile(r2r_profile(smooth), target - self.start, duration, out),
         }
     }
 

@@ -1,6 +1,6 @@
 //! The parser of reference spec strings (grammar in the module doc of [`super`]).
 
-use super::shape::{R2R_PEAK_ACCEL, R2R_PEAK_VEL, Segment, Shape};
+use super::shape::{Segment, Shape, profile_peaks, r2r_profile};
 use super::table::Table;
 use super::{JointRef, Reference, ReferenceContext, Source};
 use crate::error::CtlError;
@@ -142,10 +142,25 @@ impl P<'_> {
                 Shape::Move { target, vmax, amax }
             }
             "r2r" => {
-                want(2, 2, "r2r:TARGET,DURATION")?;
+                want(2, 3, "r2r:TARGET,DURATION[,SMOOTH]")?;
+                let smooth = match args.get(2) {
+                    None => 3,
+                    Some(a) => match a.trim() {
+                        "3" => 3,
+                        "4" => 4,
+                        "5" => 5,
+                        other => {
+                            return Err(self.err(format!(
+                                "r2r smoothness {:?}: expected 3, 4 or 5 (derivatives at rest at both ends)",
+                                model::files::cut(other, model::files::QUOTE_CHARS)
+                            )));
+                        }
+                    },
+                };
                 Shape::R2r {
                     target: self.num("r2r target", args[0])?,
                     duration: self.positive("r2r duration", args[1])?,
+                    smooth,
                 }
             }
             "" => return Err(self.err("empty segment".into())),
@@ -173,29 +188,35 @@ impl P<'_> {
         vmax: f64,
         amax: Option<f64>,
     ) -> Result<(), CtlError> {
-        let Shape::R2r { target, duration } = seg.shape else {
+        let Shape::R2r {
+            target,
+            duration,
+            smooth,
+        } = seg.shape
+        else {
             return Ok(());
         };
+        let (peak_v, peak_a) = profile_peaks(r2r_profile(smooth));
         let d = (target - seg.start).abs();
-        let v = R2R_PEAK_VEL * d / duration;
+        let v = peak_v * d / duration;
         if v > vmax {
             return Err(self.err(format!(
                 "r2r from {} to {target} rad in {duration} s peaks at {v:.3} rad/s, over joint {}'s \
                  rate limit rate_max = {vmax} rad/s (it needs at least {:.3} s)",
                 seg.start,
                 j + 1,
-                R2R_PEAK_VEL * d / vmax
+                peak_v * d / vmax
             )));
         }
         if let Some(amax) = amax {
-            let a = R2R_PEAK_ACCEL * d / (duration * duration);
+            let a = peak_a * d / (duration * duration);
             if a > amax {
                 return Err(self.err(format!(
                     "r2r from {} to {target} rad in {duration} s peaks at {a:.3} rad/s², over joint \
                      {}'s acceleration limit safety.accel_max = {amax} rad/s² (it needs at least {:.3} s)",
                     seg.start,
                     j + 1,
-                    (R2R_PEAK_ACCEL * d / amax).sqrt()
+                    (peak_a * d / amax).sqrt()
                 )));
             }
         }
