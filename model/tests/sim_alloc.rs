@@ -2,21 +2,33 @@
 
 mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Per thread: the harness's own threads allocate too (a loaded CI run once counted 4 of
+    // theirs here); only the test thread's allocations are the loop's.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -33,7 +45,8 @@ fn read_write_and_queries_allocate_nothing() {
         let mut y = vec![0.0; s.measurements().len()];
         let u = vec![0.5; s.n_inputs()];
         let mut tips = vec![0.0; s.n_inputs()];
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = ALLOCS.with(Cell::get);
+        ARMED.with(|a| a.set(true));
         for k in 0..200 {
             s.read(&mut y);
             s.write(&u, 1e-3);
@@ -44,7 +57,8 @@ fn read_write_and_queries_allocate_nothing() {
             }
         }
         let _ = s.energy();
-        let after = ALLOCS.load(Ordering::SeqCst);
+        ARMED.with(|a| a.set(false));
+        let after = ALLOCS.with(Cell::get);
         assert_eq!(
             after - before,
             0,

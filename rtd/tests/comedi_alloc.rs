@@ -7,8 +7,8 @@
 mod comedi_common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use comedi_common::*;
 use rtd::io::Backend;
@@ -16,18 +16,24 @@ use rtd::io::comedi::{IoConfig, open};
 
 struct Counting;
 
-static ARMED: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-/// Where the first counted allocation came from (and on which thread), for the failure message:
-/// this test once counted 2 allocations in a loaded CI run and never again in 25 runs, so a
-/// failure must say where they were made.
+thread_local! {
+    // Per thread: the test harness's own threads allocate too, and a process-wide flag counted
+    // theirs (2 allocations once in a loaded CI run); the backend runs on the test's thread.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+/// Where the first counted allocation came from, for the failure message.
 static FIRST: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
 
-/// Counts an allocation made while armed; the first one's backtrace is kept (disarmed while it
-/// is taken, so that its own allocations are not counted).
+/// Counts an allocation made while armed on this thread; the first one's backtrace is kept
+/// (disarmed while it is taken, so that its own allocations are not counted).
 fn count() {
-    if ARMED.swap(false, Ordering::SeqCst) {
-        if ALLOCS.fetch_add(1, Ordering::SeqCst) == 0 {
+    if ARMED.try_with(|a| a.replace(false)).unwrap_or(false) {
+        let n = ALLOCS.with(|n| {
+            n.set(n.get() + 1);
+            n.get()
+        });
+        if n == 1 {
             let here = format!(
                 "thread {:?}\n{}",
                 std::thread::current().name(),
@@ -37,7 +43,7 @@ fn count() {
                 *f = Some(here);
             }
         }
-        ARMED.store(true, Ordering::SeqCst);
+        ARMED.with(|a| a.set(true));
     }
 }
 
@@ -72,7 +78,7 @@ fn read_write_and_write_safe_allocate_nothing() {
     let io = IoConfig::from_rig_toml(RIG_IO, Path::new("rig.toml")).expect("parses");
     let mut b = open(Path::new("/dev/comedi0"), &io).expect("open");
     let (mut y, mut faults) = ([0.0; 4], 0);
-    ARMED.store(true, Ordering::SeqCst);
+    ARMED.with(|a| a.set(true));
     for k in 0..200 {
         // Cycle 150 saturates: the fault path is allocation-free too.
         if b.read(&mut y).is_err() {
@@ -83,10 +89,10 @@ fn read_write_and_write_safe_allocate_nothing() {
         let _ = b.write(&[0.01 * f64::from(k), 1.0]);
     }
     let _ = b.write_safe();
-    ARMED.store(false, Ordering::SeqCst);
+    ARMED.with(|a| a.set(false));
     assert_eq!(faults, 1);
     assert_eq!(
-        ALLOCS.load(Ordering::SeqCst),
+        ALLOCS.with(Cell::get),
         0,
         "allocations in the real-time path; the first at {}",
         FIRST
