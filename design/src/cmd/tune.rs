@@ -44,6 +44,9 @@ pub struct TuneArgs {
     /// Threads judging candidates.
     #[arg(long, default_value_t = SearchSpec::default().threads)]
     pub threads: usize,
+    /// The feedforward the candidates run with (default: the model's, as `design simulate`).
+    #[arg(long, value_name = "MODE")]
+    pub feedforward: Option<ctl::Feedforward>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -56,6 +59,7 @@ pub fn run(args: TuneArgs) -> ExitCode {
     spec.seed = args.seed;
     spec.search.budget = args.budget;
     spec.search.threads = args.threads.max(1);
+    spec.feedforward = args.feedforward;
     let tuned = match tune(&spec) {
         Ok(t) => t,
         Err(e) => return bad_input(e),
