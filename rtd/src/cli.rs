@@ -103,7 +103,7 @@ pub struct Cli {
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
 
-    /// Reference spec (ctl grammar: step:0.5@1, move:0.5, seq:…, table:ref.csv).
+    /// Reference spec (ctl grammar: step:0.5@1, move:0.5, r2r:0.5,0.6@1, seq:…, table:ref.csv).
     #[arg(long, value_name = "SPEC", default_value = "hold")]
     pub reference: String,
 
