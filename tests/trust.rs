@@ -73,9 +73,11 @@ fn a_forged_positive_feedback_controller_is_refused_by_rtd_and_design_inspect() 
     ctl::save(&path, &forged).unwrap();
     let (code, err) = rtd(&path, "rig1dof-horizontal.toml", &dir);
     assert_eq!(code, Some(1), "{err}");
-    // The issue's measurement: the true radius of its points is 1.02.
+    // The issue's measurement: the true radius of its points was 1.02; with the gear's efficiency
+    // (issue 16: η = 0.75 on the gm60, b_u × 0.75) it is 1.0195.
     assert!(
-        err.contains("certificate: unstable closed loop") && err.contains("recomputed rho = 1.02"),
+        err.contains("certificate: unstable closed loop")
+            && err.contains("recomputed rho = 1.0195"),
         "{err}"
     );
     assert!(

@@ -182,13 +182,20 @@ fn default_1dof_integral_loop_margins_bracket_the_stable_gains() {
         grid: vec![0.1],
     }]);
     // The weights the file had before the model feedforward (q_p 400, q_v 1, q_i 1e-3, q_w 1e-4):
-    // the loop whose shape the assertions below describe.
+    // the loop whose shape the assertions below describe. Since the gear has an efficiency η
+    // (issue 16) a volt of u gives η of the torque it gave: r = η² weighs the same torque as
+    // r = 1 did (with r = 1 on η = 0.75 the phase margin is 98.7°).
     use design::synth::{PerItem, ProcessNoise};
+    let eta = model::load_rig(&cfg("rig1dof-horizontal.toml"))
+        .unwrap()
+        .joints[0]
+        .motor
+        .gear_efficiency;
     (d.q_p, d.q_v, d.q_i, d.r) = (
         PerItem::Scalar(400.0),
         PerItem::Scalar(1.0),
         PerItem::Scalar(1e-3),
-        PerItem::Scalar(1.0),
+        PerItem::Scalar(eta * eta),
     );
     d.q_w = ProcessNoise::Velocity(1e-4);
     let art = design::synth::synth_rig(&cfg("rig1dof-horizontal.toml"), &d)

@@ -229,7 +229,7 @@ fn anti_windup_bounds_the_overshoot_after_a_long_saturation() {
     // A torque beyond what the saturated motor can hold, for 2 s, then released.
     let run = |aw: bool| {
         let mut spec = SimSpec::new(6.0, 5);
-        spec.disturbance = vec![DIST];
+        spec.disturbance = vec![-stall_torque(&rig, 10.0)];
         spec.disturbance_at = 1.0;
         spec.disturbance_until = 3.0;
         spec.anti_windup = aw;
@@ -262,7 +262,15 @@ fn anti_windup_bounds_the_overshoot_after_a_long_saturation() {
     );
 }
 
-const DIST: f64 = -36.0;
+/// The most torque the drive of joint 1 delivers at rest at the input `u` (V), by hand from the
+/// motor's catalogue values: η N k_t times the current the amplifier gives, k_p u/R_a within the
+/// supply and the current limit (36 N·m at 10 V before the drive had limits).
+fn stall_torque(rig: &Rig, u: f64) -> f64 {
+    let m = &rig.joints[0].motor;
+    let volts = (m.amplifier_gain * u).min(m.supply_voltage);
+    let amps = (volts / m.resistance).min(m.current_limit);
+    m.gear_efficiency * m.gear_ratio * m.torque_constant * amps
+}
 
 fn tracks_with_more_modes(rig_name: &str, design: &str, art: &Artifact, reference: &str) {
     let base = rig(rig_name);

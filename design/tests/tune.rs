@@ -71,6 +71,7 @@ fn bad_start() -> &'static Tuned {
     T.get_or_init(|| {
         let p = write_design("bad", &small_design("0.4"));
         let mut s = spec(&p, 21, 2);
+        s.rig = lossless_rig();
         s.feedforward = Some(ctl::Feedforward::Static);
         tune(&s).unwrap()
     })
@@ -214,6 +215,7 @@ fn the_written_file_parses_synthesises_and_keeps_everything_else() {
 fn same_seed_same_result_whatever_the_thread_count() {
     let p = write_design("determinism", &small_design("0.4"));
     let mut s = spec(&p, 21, 1);
+    s.rig = lossless_rig();
     s.feedforward = Some(ctl::Feedforward::Static);
     let again = tune(&s).unwrap();
     let first = bad_start();
@@ -303,4 +305,33 @@ fn the_start_point_writes_the_input_file_unchanged() {
     let (t2, d2b) = s2.text(&x).unwrap();
     assert!(t2.contains("q_p = [4.000e2, 4.000e3]"), "{t2}");
     assert_eq!(d2b.q_p, design::synth::PerItem::List(vec![400.0, 4000.0]));
+}
+
+/// rig1dof-horizontal.toml with the shoulder gear lossless (η = 1), the rig the bad start's search
+/// path was recorded on. With the shipped η = 0.75 the 21 candidates find q_i × 1000 first (score
+/// 32.2 → 12.9, as good a remedy by the score as q_p × 100 was, 33.3 → 14.5), and this test pins
+/// the q_p path.
+fn lossless_rig() -> PathBuf {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(write_lossless_rig).clone()
+}
+
+fn write_lossless_rig() -> PathBuf {
+    let text = std::fs::read_to_string(cfg("rig1dof-horizontal.toml")).unwrap();
+    let params = cfg("params.toml");
+    let text = text
+        .replace(
+            "params = \"params.toml\"",
+            &format!("params = {:?}", params.display().to_string()),
+        )
+        .replace(
+            "motor = \"gm60\"",
+            "motor = { name = \"gm60\", gear_efficiency = 1.0 }",
+        );
+    let p = write_design("lossless-rig", &text);
+    assert_eq!(
+        model::load_rig(&p).unwrap().joints[0].motor.gear_efficiency,
+        1.0
+    );
+    p
 }

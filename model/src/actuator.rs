@@ -7,8 +7,55 @@
 //! torque gain b_u = N k_t k_p/R_a and the loop damping c = N²(f + k_t (k_p k_tg + k_e)/R_a): that is how
 //! the arm model uses it, the reflected rotor inertia N² J_m joining the arm's mass matrix. The
 //! first-order form (k1 u + k2 T_b + k3 θ̇_b = 0) keeps b_u and c and drops N² J_m.
+//!
+//! The drive's limits ([`Drive`]): the amplifier's output V_a is clipped to ±supply, the armature
+//! current i = (V_a − k_e θ̇_m)/R_a to ±its current limit, and the gear passes η of the motor's
+//! electromagnetic torque: the joint torque is η N k_t i − N² f θ̇_b. The efficiency is a symmetric
+//! loss (whichever way the power flows) so that inside the limits the law stays linear, the b_u u − c θ̇
+//! above with k_t → η k_t in the torque (not in the back-EMF): b_u = η N k_t k_p/R_a,
+//! c = N²(f + η k_t (k_p k_tg + k_e)/R_a), and the linear design model is the plant's law there. It is
+//! exact when the motor drives the load (holding, lifting, accelerating: what the ratings are about)
+//! and understates the braking torque by η² when the load back-drives the motor (a real gear's loss
+//! then brakes too). A direction-dependent efficiency would need a smoothed switch at θ̇ = 0 as stiff
+//! as the stiction band and has no linearisation at rest.
 
 use crate::config::{ActuatorOrder, Motor};
+
+/// The drive's electrical constants and limits, seen from the joint (θ̇ is the joint rate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// k_p: V_a per volt of reference.
+    pub amplifier_gain: f64,
+    /// k_p k_tg N: V_a per rad/s of joint rate (the tacho feedback).
+    pub tacho_rate: f64,
+    /// k_e N: back-EMF per rad/s of joint rate, V·s/rad.
+    pub back_emf_rate: f64,
+    /// R_a, Ω.
+    pub resistance: f64,
+    /// η N k_t: joint torque per ampere, N·m/A.
+    pub torque_per_amp: f64,
+    /// N² f: the motor shaft's viscous friction at the joint, N·m·s/rad.
+    pub viscous: f64,
+    /// |V_a| ≤ supply, V (inf: no limit).
+    pub supply: f64,
+    /// |i| ≤ current_limit, A (inf: no limit).
+    pub current_limit: f64,
+}
+
+/// The armature at one instant: what the drive delivers for a reference u at a joint rate θ̇.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Armature {
+    /// The amplifier's output V_a, V (after its supply and current limits).
+    pub voltage: f64,
+    /// The armature current i, A.
+    pub current: f64,
+    /// The motor's torque at the joint, η N k_t i − N² f θ̇, N·m.
+    pub torque: f64,
+    /// V_a was clipped to the supply.
+    pub voltage_limited: bool,
+    /// i was clipped to the current limit (the amplifier then lowers V_a to R_a i + k_e θ̇_m).
+    pub current_limited: bool,
+}
 
 /// The joint-side actuator constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,18 +73,22 @@ pub struct Actuator {
     /// Coulomb and breakaway torques at the joint, N·m.
     pub coulomb: f64,
     pub stiction: f64,
+    /// The electrical side and its limits.
+    pub drive: Drive,
 }
 
 impl Actuator {
     pub fn new(m: &Motor, order: ActuatorOrder) -> Actuator {
         let n = m.gear_ratio;
-        let loop_f = m.viscous
-            + m.torque_constant * (m.amplifier_gain * m.tacho_gain + m.back_emf) / m.resistance;
+        // η k_t is the torque constant the joint sees; at η = 1 every product below is the same
+        // bits as without the efficiency (1·k_t = k_t).
+        let kt = m.gear_efficiency * m.torque_constant;
+        let loop_f = m.viscous + kt * (m.amplifier_gain * m.tacho_gain + m.back_emf) / m.resistance;
         Actuator {
-            k1: m.torque_constant * m.amplifier_gain / (m.resistance * m.inertia * n),
+            k1: kt * m.amplifier_gain / (m.resistance * m.inertia * n),
             k2: 1.0 / (n * n * m.inertia),
             k3: -loop_f / m.inertia,
-            torque_gain: n * m.torque_constant * m.amplifier_gain / m.resistance,
+            torque_gain: n * kt * m.amplifier_gain / m.resistance,
             damping: n * n * loop_f,
             rotor_inertia: match order {
                 ActuatorOrder::Second => n * n * m.inertia,
@@ -45,7 +96,73 @@ impl Actuator {
             },
             coulomb: n * m.coulomb,
             stiction: n * m.stiction,
+            drive: Drive {
+                amplifier_gain: m.amplifier_gain,
+                tacho_rate: m.amplifier_gain * m.tacho_gain * n,
+                back_emf_rate: m.back_emf * n,
+                resistance: m.resistance,
+                torque_per_amp: n * kt,
+                viscous: n * n * m.viscous,
+                supply: m.supply_voltage,
+                current_limit: m.current_limit,
+            },
         }
+    }
+
+    /// The motor's torque at the joint for the reference `u` (V) at the joint rate `v` (rad/s):
+    /// b_u u − c v inside the drive's limits (the same bits as the unlimited law), else that of
+    /// [`Actuator::armature`]. Runs in every RK4 stage: the common case costs two comparisons.
+    #[inline]
+    pub fn drive_torque(&self, u: f64, v: f64) -> f64 {
+        let d = &self.drive;
+        let va = d.amplifier_gain * u - d.tacho_rate * v;
+        if va.abs() <= d.supply
+            && (va - d.back_emf_rate * v).abs() <= d.current_limit * d.resistance
+        {
+            return self.torque_gain * u - self.damping * v;
+        }
+        self.armature(u, v).torque
+    }
+
+    /// The armature for the reference `u` (V) at the joint rate `v` (rad/s): V_a = k_p(u − k_tg θ̇_m)
+    /// clipped to ±supply, i = (V_a − k_e θ̇_m)/R_a clipped to ±current limit (the amplifier's
+    /// current limit lowers V_a to R_a i + k_e θ̇_m), torque η N k_t i − N² f θ̇.
+    pub fn armature(&self, u: f64, v: f64) -> Armature {
+        let d = &self.drive;
+        let va = d.amplifier_gain * u - d.tacho_rate * v;
+        let voltage_limited = va.abs() > d.supply;
+        let mut voltage = if voltage_limited {
+            d.supply.copysign(va)
+        } else {
+            va
+        };
+        let emf = d.back_emf_rate * v;
+        let mut current = (voltage - emf) / d.resistance;
+        let current_limited = current.abs() > d.current_limit;
+        if current_limited {
+            current = d.current_limit.copysign(current);
+            voltage = d.resistance * current + emf;
+        }
+        let torque = if voltage_limited || current_limited {
+            d.torque_per_amp * current - d.viscous * v
+        } else {
+            self.torque_gain * u - self.damping * v
+        };
+        Armature {
+            voltage,
+            current,
+            torque,
+            voltage_limited,
+            current_limited,
+        }
+    }
+
+    /// The same actuator without supply and current limits (the unsaturated law of the linear model).
+    pub fn unlimited(&self) -> Actuator {
+        let mut a = *self;
+        a.drive.supply = f64::INFINITY;
+        a.drive.current_limit = f64::INFINITY;
+        a
     }
 
     /// Joint friction torque (opposing v) of the smoothed Coulomb–Stribeck law
@@ -90,6 +207,16 @@ mod tests {
             rotor_inertia: 0.0,
             coulomb: 0.08,
             stiction: 0.12,
+            drive: super::Drive {
+                amplifier_gain: 0.0,
+                tacho_rate: 0.0,
+                back_emf_rate: 0.0,
+                resistance: 1.0,
+                torque_per_amp: 0.0,
+                viscous: 0.0,
+                supply: f64::INFINITY,
+                current_limit: f64::INFINITY,
+            },
         };
         let vs = 0.02;
         assert!((a.friction_slope(0.0, vs) - a.stiction / vs).abs() < 1e-12);

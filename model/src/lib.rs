@@ -8,6 +8,7 @@
 //!   shape functions), and its total energy.
 //! * [`linear`]: the static equilibrium and the linearisation (A, B, C_m, C_c) of eq. 19.8.
 //! * [`sensors`]: pots, tachos, strain gauges (C_m) and the controlled tip angles (C_c).
+//! * [`holding`]: the holding currents and the gauges' readings at rest of a vertical rig.
 //! * [`sim`]: [`sim::SimRig`], the simulated rig used by `design simulate` and `rtd --sim`.
 //! * [`files`]: the bounded reader every file from outside goes through (regular files only,
 //!   size-checked before reading), and messages that never quote a file's content.
@@ -30,6 +31,7 @@ pub mod beam;
 pub mod config;
 mod error;
 pub mod files;
+pub mod holding;
 pub mod linalg;
 pub mod linear;
 pub mod modes;
@@ -39,7 +41,7 @@ pub mod sim;
 pub use config::{Rig, load_rig, parse_rig};
 pub use error::ModelError;
 pub use linear::{LinearModel, OperatingPoint, linearize};
-pub use sim::{Integrator, SimRig};
+pub use sim::{DriveStats, Integrator, SimRig};
 
 /// A named signal with its unit.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]

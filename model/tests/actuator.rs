@@ -10,13 +10,15 @@ fn eq_19_1_constants_follow_from_the_motor_parameters() {
     let rig = common::rig("rig1dof-horizontal");
     let m = &rig.joints[0].motor;
     let a = Actuator::new(m, ActuatorOrder::Second);
-    // Simulate the motor ODE directly: J θ̈_m = T_m − f θ̇_m + k_t/R_a (k_p(u − k_tg θ̇_m) − k_e θ̇_m)
-    // at θ̇_b = 0.7, u = 2, T_b = 0.3 and compare θ̈_b = θ̈_m / N with k1 u + k2 T_b + k3 θ̇_b.
+    // Simulate the motor ODE directly: J θ̈_m = T_m − f θ̇_m + η k_t/R_a (k_p(u − k_tg θ̇_m) − k_e θ̇_m)
+    // (the gear passes η of the electromagnetic torque) at θ̇_b = 0.7, u = 2, T_b = 0.3 and compare
+    // θ̈_b = θ̈_m / N with k1 u + k2 T_b + k3 θ̇_b.
+    assert!(m.gear_efficiency < 1.0, "the shipped gear has losses");
     let (wb, u, tb) = (0.7, 2.0, 0.3);
     let wm = m.gear_ratio * wb;
     let va = m.amplifier_gain * (u - m.tacho_gain * wm);
     let acc_m = (tb / m.gear_ratio - m.viscous * wm
-        + m.torque_constant / m.resistance * (va - m.back_emf * wm))
+        + m.gear_efficiency * m.torque_constant / m.resistance * (va - m.back_emf * wm))
         / m.inertia;
     let want = acc_m / m.gear_ratio;
     let got = a.k1 * u + a.k2 * tb + a.k3 * wb;

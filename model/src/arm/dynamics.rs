@@ -324,7 +324,7 @@ impl ArmModel {
     }
 
     /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − D ż and at each
-    /// joint b_u u − c θ̇ − τ_f(θ̇) + τ_dist.
+    /// joint b_u u − c θ̇ (within the drive's limits, `actuator`) − τ_f(θ̇) + τ_dist.
     pub(crate) fn add_forces(
         &self,
         z: &[f64],
@@ -354,8 +354,7 @@ impl ArmModel {
         }
         for (j, jb) in self.joints.iter().enumerate() {
             let a = &jb.actuator;
-            let mut t =
-                a.torque_gain * u[j] - a.damping * zd[j] + dist.get(j).copied().unwrap_or(0.0);
+            let mut t = a.drive_torque(u[j], zd[j]) + dist.get(j).copied().unwrap_or(0.0);
             if self.friction {
                 t -= a.friction(zd[j], self.friction_smoothing);
             }

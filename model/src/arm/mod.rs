@@ -105,6 +105,8 @@ impl ArmModel {
         let mut a = self.clone();
         a.d.iter_mut().for_each(|v| *v = 0.0);
         for j in &mut a.joints {
+            // Without limits: a saturated drive would brake by its back-EMF.
+            j.actuator = j.actuator.unlimited();
             j.actuator.damping = 0.0;
         }
         a.friction = false;

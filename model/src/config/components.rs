@@ -31,6 +31,31 @@ pub struct Motor {
     pub mass: f64,
     /// Inertia of the housing about the motor axis, kg·m².
     pub housing_inertia: f64,
+    /// Supply voltage of the amplifier, V: the armature voltage V_a is clipped to ±this.
+    /// Default: unlimited (a database without it simulates as before the limits existed).
+    #[serde(default = "unlimited")]
+    pub supply_voltage: f64,
+    /// The amplifier's current limit, A: the armature current is clipped to ±this. Default: unlimited.
+    #[serde(default = "unlimited")]
+    pub current_limit: f64,
+    /// Continuous (thermal) current rating of the winding, A: a holding current above it is
+    /// reported. Default: unrated (never reported).
+    #[serde(default = "unlimited")]
+    pub continuous_current: f64,
+    /// Gear efficiency η in (0, 1]: the joint sees η N k_t i of the motor's torque. Default 1.
+    #[serde(default = "one")]
+    pub gear_efficiency: f64,
+    /// Armature inductance L_a, H (electrical time constant L_a/R_a; not simulated yet). Default 0.
+    #[serde(default)]
+    pub inductance: f64,
+}
+
+fn unlimited() -> f64 {
+    f64::INFINITY
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// A uniform aluminium (or other) link, clamped in its hub. Bending happens in the plane of motion:

@@ -82,7 +82,29 @@ fn motor(m: &Motor, f: &Path, at: &str) -> Result<(), ModelError> {
         &format!("{at}.stiction"),
         m.stiction,
         "a finite number ≥ coulomb",
-    )
+    )?;
+    // inf (TOML `inf`, or the field left out) means no limit.
+    for (k, v) in [
+        ("supply_voltage", m.supply_voltage),
+        ("current_limit", m.current_limit),
+        ("continuous_current", m.continuous_current),
+    ] {
+        check(
+            v > 0.0,
+            f,
+            &format!("{at}.{k}"),
+            v,
+            "a number > 0 (inf or left out: no limit)",
+        )?;
+    }
+    check(
+        m.gear_efficiency > 0.0 && m.gear_efficiency <= 1.0,
+        f,
+        &format!("{at}.gear_efficiency"),
+        m.gear_efficiency,
+        "an efficiency 0 < η ≤ 1",
+    )?;
+    non_negative(f, &format!("{at}.inductance"), m.inductance)
 }
 
 fn beam(b: &Beam, f: &Path, at: &str) -> Result<(), ModelError> {

@@ -15,11 +15,15 @@
 //! * [`SimRig::read`]: the measurements (pots, tachos, strain gauges, see `sensors`) plus Gaussian noise of
 //!   each sensor's `noise_std`, converted to volts with its gain, clipped to the ADC range, quantised to its
 //!   bits, and converted back to the measurement's unit.
+//! * [`SimRig::drive_stats`]: per joint, the samples in which the drive ran into its supply or
+//!   current limit and the peak armature voltage, current and winding power (see `actuator`),
+//!   checked at every substep.
 
 mod rng;
 
 pub use rng::Rng;
 
+use crate::actuator::Armature;
 use crate::arm::{ArmModel, ArmStep, Workspace};
 use crate::config::Rig;
 use crate::{ModelError, Signal, sensors};
@@ -52,6 +56,31 @@ impl Integrator {
     }
 }
 
+/// How often and how hard one joint's drive ran into its limits, since [`SimRig::new`] or
+/// [`SimRig::reset_drive_stats`]. The armature is evaluated at the start of every substep.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriveStats {
+    /// Samples ([`SimRig::write`] calls) advanced.
+    pub samples: u64,
+    /// Samples in which the supply clipped the armature voltage at some substep.
+    pub voltage_limited: u64,
+    /// Samples in which the amplifier's current limit clipped the current at some substep.
+    pub current_limited: u64,
+    /// Largest |V_a|, V.
+    pub peak_voltage: f64,
+    /// Largest |i|, A.
+    pub peak_current: f64,
+    /// Largest winding power i²R_a, W.
+    pub peak_power: f64,
+}
+
+impl DriveStats {
+    /// Whether any limit was hit.
+    pub fn limited(&self) -> bool {
+        self.voltage_limited > 0 || self.current_limited > 0
+    }
+}
+
 /// The simulated rig.
 #[derive(Debug, Clone)]
 pub struct SimRig {
@@ -77,6 +106,7 @@ pub struct SimRig {
     dac_lo: Vec<f64>,
     dac_hi: Vec<f64>,
     dac_levels: Vec<f64>,
+    drive: Vec<DriveStats>,
     integrator: Integrator,
     /// The substep rule of each integrator, [Exponential, Rk4], s.
     h_rule: [f64; 2],
@@ -166,6 +196,7 @@ impl SimRig {
                 .iter()
                 .map(|j| 2f64.powi(j.dac.bits as i32))
                 .collect(),
+            drive: vec![DriveStats::default(); nj],
             integrator: Integrator::default(),
             h_rule,
             h_max: h_rule[0],
@@ -234,10 +265,56 @@ impl SimRig {
         let (integrator, nsub) = self.substeps(dt);
         let h = dt / nsub as f64;
         let step = integrator.step();
+        // [voltage, current] limit hit in this sample, per joint (a rig has 1 or 2).
+        let mut hit = [[false; 2]; 2];
+        let ndof = self.arm.ndof;
         for _ in 0..nsub {
+            self.record_drive(&mut hit, ndof);
             step(&self.arm, &mut self.ws, &mut self.x, &self.u, &self.dist, h);
         }
+        for (d, [v, c]) in self.drive.iter_mut().zip(hit) {
+            d.samples += 1;
+            d.voltage_limited += u64::from(v);
+            d.current_limited += u64::from(c);
+        }
         self.t += dt;
+    }
+
+    /// Fold the armature at the current state into the drive statistics and `hit`.
+    fn record_drive(&mut self, hit: &mut [[bool; 2]; 2], ndof: usize) {
+        for (j, ((d, jb), h)) in self
+            .drive
+            .iter_mut()
+            .zip(&self.arm.joints)
+            .zip(hit.iter_mut())
+            .enumerate()
+        {
+            let a = jb.actuator.armature(self.u[j], self.x[ndof + j]);
+            let i = a.current.abs();
+            d.peak_voltage = d.peak_voltage.max(a.voltage.abs());
+            d.peak_current = d.peak_current.max(i);
+            d.peak_power = d.peak_power.max(i * i * jb.actuator.drive.resistance);
+            h[0] |= a.voltage_limited;
+            h[1] |= a.current_limited;
+        }
+    }
+
+    /// Per joint, how often and how hard the drive ran into its limits.
+    pub fn drive_stats(&self) -> &[DriveStats] {
+        &self.drive
+    }
+
+    /// Start the drive statistics afresh.
+    pub fn reset_drive_stats(&mut self) {
+        self.drive.fill(DriveStats::default());
+    }
+
+    /// The armature of `joint` now: at the current state with the input last written (after the
+    /// DAC) held; None for a joint the rig does not have.
+    pub fn armature(&self, joint: usize) -> Option<Armature> {
+        let v = self.x[self.arm.ndof + joint.min(self.u.len())];
+        let a = self.arm.joints.get(joint)?.actuator;
+        Some(a.armature(self.u[joint], v))
     }
 
     /// The measured signals (fixed order: pots, tachos, strain gauges).
