@@ -12,7 +12,8 @@ use std::process::ExitCode;
 #[command(
     after_help = "Example:\n  design linearize configs/rig2dof-vertical.toml --theta1 0.3 --theta2 -0.5 --payload 0.1 --json\n\n\
 JSON keys: states, inputs, measurements, controlled (name and unit), a, b, c_m, c_c (row-major), x0, u0, \
-y0, operating_point. Angles in rad from the horizontal (+x); θ_b2 relative to link 1's tip."
+y0, operating_point, static_load (vertical rigs: holding currents and gauges at rest, see `design modes \
+--help`; null otherwise). Angles in rad from the horizontal (+x); θ_b2 relative to link 1's tip."
 )]
 pub struct LinearizeArgs {
     /// The rig description.
@@ -64,6 +65,8 @@ pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
         payload: args.payload.unwrap_or(rig.payload),
     };
     let lin = linearize(&rig, &op)?;
+    let load = (rig.mounting == model::config::Mounting::Vertical)
+        .then(|| model::holding::static_load(&rig, &lin));
     let sig = |v: &[model::Signal]| {
         v.iter()
             .map(|s| json!({ "name": s.name, "unit": s.unit }))
@@ -85,6 +88,7 @@ pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
             "x0": vector(&lin.x0),
             "u0": vector(&lin.u0),
             "y0": vector(&lin.y0),
+            "static_load": super::modes::static_load_json(&load),
         });
         return Ok(serde_json::to_string_pretty(&v).unwrap_or_default());
     }
@@ -97,11 +101,11 @@ pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
         "{} at θ = {:?} rad, payload {} kg\n",
         rig.name, op.theta, op.payload
     );
-    s += &format!(
-        "x0 = {:?}\nu0 = {:?} V\n\n",
-        vector(&lin.x0),
-        vector(&lin.u0)
-    );
+    s += &format!("x0 = {:?}\nu0 = {:?} V\n", vector(&lin.x0), vector(&lin.u0));
+    if let Some(load) = &load {
+        s += &load.to_string();
+    }
+    s += "\n";
     let inputs = names(&lin.inputs);
     s += &format_matrix("A", &lin.a, &lin.states, &lin.states);
     s += &format_matrix("B", &lin.b, &lin.states, &inputs);

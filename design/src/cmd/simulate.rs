@@ -130,6 +130,7 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
         summary.samples as f64 * art.ts,
         summary.feedforward
     );
+    print!("{}", drive_report(&summary.drive, summary.samples));
     if let Some(plot_path) = &args.plot {
         let run = crate::run::Run::read(&args.output)?;
         let label = args
@@ -156,4 +157,42 @@ fn checked_controller_payload(art: &ctl::Artifact, kg: f64) -> Result<f64, Strin
         ));
     }
     Ok(kg)
+}
+
+/// Per joint, the samples in the drive's voltage and current limits and the peaks; a warning on
+/// stderr when a limit was hit (the linear design model knows no limits).
+pub fn drive_report(drive: &[model::DriveStats], samples: usize) -> String {
+    let mut s = String::new();
+    for (j, d) in drive.iter().enumerate() {
+        s += &format!(
+            "joint {}: {} sample(s) in the voltage limit, {} in the current limit; peak |V_a| {:.2} V, \
+             |i| {:.3} A, i²R {:.2} W\n",
+            j + 1,
+            d.voltage_limited,
+            d.current_limited,
+            d.peak_voltage,
+            d.peak_current,
+            d.peak_power
+        );
+    }
+    let hit: Vec<String> = drive
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.limited())
+        .map(|(j, d)| {
+            format!(
+                "joint {} ({:.1} % of the samples)",
+                j + 1,
+                100.0 * d.voltage_limited.max(d.current_limited) as f64 / samples.max(1) as f64
+            )
+        })
+        .collect();
+    if !hit.is_empty() {
+        eprintln!(
+            "warning: the drive ran into its supply or current limit at {}: the plant did not \
+             follow the linear model there",
+            hit.join(", ")
+        );
+    }
+    s
 }

@@ -179,6 +179,8 @@ pub struct SimSummary {
     pub joints: usize,
     /// The feedforward the run used, in words (an input shaper with its impulses).
     pub feedforward: String,
+    /// Per joint, how often and how hard the plant's drive ran into its supply and current limits.
+    pub drive: Vec<model::DriveStats>,
     /// The plant's true tip angle of each joint at every sample (the run logs the estimate),
     /// sample after sample: read it with [`SimSummary::true_tip`].
     true_tip: Vec<f64>,
@@ -307,6 +309,7 @@ pub fn simulate<S: RowSink>(
         first_fault_t: None,
         joints,
         feedforward: describe_feedforward(&runner),
+        drive: Vec::new(),
         true_tip: Vec::with_capacity(samples.saturating_mul(joints)),
     };
     let mut tip = vec![0.0; joints];
@@ -378,6 +381,7 @@ pub fn simulate<S: RowSink>(
         })?;
         sim.write(&u, ts);
     }
+    summary.drive = sim.drive_stats().to_vec();
     Ok(summary)
 }
 
