@@ -207,3 +207,65 @@ fn help_shows_an_example() {
         );
     }
 }
+
+/// Issue 16, item 2: the vertical 2DOF rig at its maximum payload reads −760 µε of ±1000 on the
+/// shoulder's root gauge and holds its shoulder with more than the winding's continuous rating;
+/// `design modes` and `design linearize` now say so, in text and in JSON. Holding current by hand:
+/// the linearisation's u0 through the amplifier at rest, i = k_p u0/R_a (params.toml: gm60 k_p 3,
+/// R_a 1.5 Ω; gm30 k_p 3, R_a 2.2 Ω).
+#[test]
+fn vertical_rigs_report_holding_currents_and_gauges_at_rest() {
+    let r = rig("rig2dof-vertical");
+    let m = json_of(&["modes", &r, "--payload", "0.25", "--json"]);
+    let l = json_of(&["linearize", &r, "--payload", "0.25", "--json"]);
+    let u0 = floats(&l["u0"]);
+    for v in [&m["static_load"], &l["static_load"]] {
+        let joints = v["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 2);
+        for (j, (h, (kp, ra))) in joints.iter().zip([(3.0, 1.5), (3.0, 2.2)]).enumerate() {
+            let i = kp * u0[j] / ra;
+            let got = h["current"].as_f64().unwrap();
+            assert!((got - i).abs() <= 1e-12 * i, "joint {j}: {got} A vs {i}");
+            let p = h["power"].as_f64().unwrap();
+            assert!((p - i * i * ra).abs() <= 1e-9 * p);
+            let lim = h["current_limit"].as_f64().unwrap();
+            assert!((h["limit_fraction"].as_f64().unwrap() - i / lim).abs() < 1e-12);
+            let rating = h["continuous_current"].as_f64().unwrap();
+            assert_eq!(h["over_rating"].as_bool().unwrap(), i > rating);
+        }
+        assert_eq!(joints[0]["over_rating"], Value::Bool(true));
+        let g = &v["gauges"][0];
+        assert_eq!(g["name"], "sg1_1");
+        let reading = g["reading"].as_f64().unwrap();
+        assert!((-800.0..-700.0).contains(&reading), "{reading}");
+        assert_eq!(g["near_limit"], Value::Bool(true));
+        let warnings: Vec<&str> = v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap())
+            .collect();
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.starts_with("joint 1: holding current"))
+        );
+        assert!(warnings.iter().any(|w| w.starts_with("sg1_1: reads")));
+    }
+    let text = String::from_utf8(design(&["modes", &r, "--payload", "0.25"]).stdout).unwrap();
+    assert!(text.contains("holding at rest"), "{text}");
+    assert!(
+        text.contains("warning: sg1_1: reads -760 µstrain at rest"),
+        "{text}"
+    );
+    let text = String::from_utf8(design(&["linearize", &r, "--payload", "0.25"]).stdout).unwrap();
+    assert!(
+        text.contains("warning: joint 1: holding current 3.38 A"),
+        "{text}"
+    );
+    // A horizontal rig holds nothing: no section, null in JSON.
+    let h = json_of(&["modes", &rig("rig2dof-horizontal"), "--json"]);
+    assert_eq!(h["static_load"], Value::Null);
+    let text = String::from_utf8(design(&["modes", &rig("rig1dof-horizontal")]).stdout).unwrap();
+    assert!(!text.contains("holding"), "{text}");
+}

@@ -516,3 +516,46 @@ fn controller_payload_fixes_the_scheduled_payload_and_refuses_values_off_the_axi
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 16, item 2: the simulation reports the drive's limits. The anti-windup scenario (the
+/// stall torque against the joint for 2 s) holds the drive in its limits; the standard move of
+/// the shipped 1DOF design stays inside them.
+#[test]
+fn simulation_reports_the_samples_in_the_drive_limits_and_the_peaks() {
+    let rig = rig("rig1dof-horizontal.toml");
+    let m = &rig.joints[0].motor;
+    let mut spec = SimSpec::new(4.0, 5);
+    spec.disturbance = vec![-stall_torque(&rig, 10.0)];
+    spec.disturbance_at = 1.0;
+    spec.disturbance_until = 3.0;
+    let r = Reference::parse("step:0@0", &ReferenceContext::from_artifact(h1())).unwrap();
+    let (_, s) = simulate_to_run(&rig, h1(), r, &spec).unwrap();
+    let d = &s.drive[0];
+    assert_eq!(d.samples, s.samples as u64);
+    // Held at the limit for most of the 2 s (1 kHz).
+    assert!(d.current_limited > 1000, "{d:?}");
+    assert!(d.current_limited <= d.samples && d.voltage_limited <= d.samples);
+    assert_eq!(d.peak_current, m.current_limit);
+    assert!(d.peak_voltage <= m.supply_voltage, "{d:?}");
+    assert_eq!(
+        d.peak_power,
+        m.current_limit * m.current_limit * m.resistance
+    );
+    let report = design::cmd::simulate::drive_report(&s.drive, s.samples);
+    assert!(
+        report.starts_with(&format!(
+            "joint 1: {} sample(s) in the voltage limit, {} in the current limit",
+            d.voltage_limited, d.current_limited
+        )),
+        "{report}"
+    );
+
+    let r = Reference::parse("r2r:0.5,0.55@0.5", &ReferenceContext::from_artifact(h1())).unwrap();
+    let (_, s) = simulate_to_run(&rig, h1(), r, &SimSpec::new(2.0, 5)).unwrap();
+    let d = &s.drive[0];
+    assert!(!d.limited(), "{d:?}");
+    assert!(
+        d.peak_current > 0.0 && d.peak_current < m.current_limit,
+        "{d:?}"
+    );
+}
