@@ -121,6 +121,13 @@ impl Actuator {
         {
             return self.torque_gain * u - self.damping * v;
         }
+        self.limited_torque(u, v)
+    }
+
+    /// Out of line, so that the common case stays small where it is inlined.
+    #[cold]
+    #[inline(never)]
+    fn limited_torque(&self, u: f64, v: f64) -> f64 {
         self.armature(u, v).torque
     }
 
