@@ -108,6 +108,7 @@ fn saturating_run(name: &str) {
             }
         }
     }
+    assert!(sim.armature(nj).is_none(), "no joint {nj}");
     for (j, (d, jn)) in sim.drive_stats().iter().zip(&rig.joints).enumerate() {
         let m = &jn.motor;
         assert_eq!(d.samples, writes);

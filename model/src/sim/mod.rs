@@ -312,9 +312,8 @@ impl SimRig {
     /// The armature of `joint` now: at the current state with the input last written (after the
     /// DAC) held; None for a joint the rig does not have.
     pub fn armature(&self, joint: usize) -> Option<Armature> {
-        let v = self.x[self.arm.ndof + joint.min(self.u.len())];
-        let a = self.arm.joints.get(joint)?.actuator;
-        Some(a.armature(self.u[joint], v))
+        let a = &self.arm.joints.get(joint)?.actuator;
+        Some(a.armature(self.u[joint], self.x[self.arm.ndof + joint]))
     }
 
     /// The measured signals (fixed order: pots, tachos, strain gauges).
