@@ -35,6 +35,8 @@ enum Command {
     Tune(cmd::tune::TuneArgs),
     /// The classic lab figures: `servo` (friction on/off) and `flex` (one vs two modes).
     Example(cmd::example::ExampleArgs),
+    /// Transmission zeros of the plant at an operating point (MIMO and per channel, NMP flagged).
+    Zeros(cmd::zeros::ZerosArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -51,5 +53,6 @@ pub fn main() -> ExitCode {
         Command::Report(a) => cmd::report::run(a),
         Command::Example(a) => cmd::example::run(a),
         Command::Tune(a) => cmd::tune::run(a),
+        Command::Zeros(a) => cmd::zeros::run(a),
     }
 }

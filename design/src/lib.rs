@@ -1,5 +1,6 @@
 //! The offline design tool of flexarm.
 
+pub mod analysis;
 pub mod cli;
 pub mod cmd;
 pub mod eval;

@@ -13,6 +13,7 @@ pub mod robustness;
 pub mod simulate;
 pub mod synth;
 pub mod tune;
+pub mod zeros;
 
 use nalgebra::{DMatrix, DVector};
 use std::process::ExitCode;
