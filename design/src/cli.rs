@@ -37,6 +37,8 @@ enum Command {
     Example(cmd::example::ExampleArgs),
     /// Transmission zeros of the plant at an operating point (MIMO and per channel, NMP flagged).
     Zeros(cmd::zeros::ZerosArgs),
+    /// Bode plot of the open-loop plant for one input/output pair at an operating point.
+    Bode(cmd::bode::BodeArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -54,5 +56,6 @@ pub fn main() -> ExitCode {
         Command::Example(a) => cmd::example::run(a),
         Command::Tune(a) => cmd::tune::run(a),
         Command::Zeros(a) => cmd::zeros::run(a),
+        Command::Bode(a) => cmd::bode::run(a),
     }
 }

@@ -16,6 +16,7 @@
 
 pub mod beam_zero;
 pub mod plant;
+pub mod response;
 pub mod zeros;
 
 pub use plant::{OutputSet, Plant, PlantArgs};

@@ -13,7 +13,8 @@ use std::path::Path;
 struct BodeFigure<'a> {
     title: &'a str,
     data: &'a BodeData,
-    margins: &'a Margins,
+    /// `None` for an open-loop plant: no margins, no 0 dB / −180° lines.
+    margins: Option<&'a Margins>,
 }
 
 impl Figure for BodeFigure<'_> {
@@ -22,7 +23,9 @@ impl Figure for BodeFigure<'_> {
         root: &DrawingArea<DB, Shift>,
     ) -> Result<PlotSummary, String> {
         let d = self.data;
-        let m = self.margins;
+        let none = Margins::default();
+        let m = self.margins.unwrap_or(&none);
+        let plant = self.margins.is_none();
         let (w0, w1) = (d.omega[0], d.omega[d.omega.len() - 1]);
         let areas = root.split_evenly((2, 1));
         let finite = |v: &[f64]| {
@@ -38,8 +41,8 @@ impl Figure for BodeFigure<'_> {
             let hi = v.iter().copied().fold(extra, f64::max);
             padded(lo, hi)
         };
-        let (mlo, mhi) = range(&mags, 0.0);
-        let (plo, phi) = range(&phases, -180.0);
+        let (mlo, mhi) = range(&mags, if plant { mags[0] } else { 0.0 });
+        let (plo, phi) = range(&phases, if plant { phases[0] } else { -180.0 });
         let pm_text = match (m.phase_margin_deg, m.gain_crossover_rad_s) {
             (Some(pm), Some(w)) => format!("PM = {pm:.1}° at {w:.3} rad/s"),
             _ => "PM: no gain crossover".into(),
@@ -54,13 +57,23 @@ impl Figure for BodeFigure<'_> {
         if let Some(a) = m.disk_margin {
             gm_text += &format!(", disk α = {a:.2}");
         }
-        if !m.closed_loop_stable {
+        if !m.closed_loop_stable && !plant {
             gm_text += " (closed loop UNSTABLE)";
+        }
+        if plant {
+            gm_text = String::new();
         }
         let mut series = 0;
         for (k, area) in areas.iter().enumerate() {
             let (caption, ylab, lo, hi) = if k == 0 {
-                (format!("{} — {gm_text}", self.title), "|L| [dB]", mlo, mhi)
+                let t = if plant {
+                    self.title.to_string()
+                } else {
+                    format!("{} — {gm_text}", self.title)
+                };
+                (t, if plant { "|G| [dB]" } else { "|L| [dB]" }, mlo, mhi)
+            } else if plant {
+                (String::new(), "∠G [deg]", plo, phi)
             } else {
                 (pm_text.clone(), "∠L [deg]", plo, phi)
             };
@@ -80,10 +93,11 @@ impl Figure for BodeFigure<'_> {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(de)?;
-            let (ys, level, label) = if k == 0 {
-                (&d.mag_db, 0.0, "L(e^jωT)")
-            } else {
-                (&d.phase_deg, -180.0, "∠L(e^jωT)")
+            let (ys, level, label) = match (k, plant) {
+                (0, false) => (&d.mag_db, 0.0, "L(e^jωT)"),
+                (_, false) => (&d.phase_deg, -180.0, "∠L(e^jωT)"),
+                (0, true) => (&d.mag_db, 0.0, "G(jω)"),
+                (_, true) => (&d.phase_deg, -180.0, "∠G(jω)"),
             };
             let pts: Vec<(f64, f64)> = d
                 .omega
@@ -94,6 +108,9 @@ impl Figure for BodeFigure<'_> {
                 .collect();
             draw_line(&mut chart, pts, style::colour(0), 2, None, label)?;
             series += 1;
+            if plant {
+                continue;
+            }
             let grey = RGBColor(110, 110, 110);
             chart
                 .draw_series(DashedLineSeries::new(
@@ -169,7 +186,29 @@ pub fn draw_bode(
         &BodeFigure {
             title,
             data,
-            margins,
+            margins: Some(margins),
+        },
+        path,
+        (style::WIDTH, 2 * style::PANEL_HEIGHT),
+    )
+}
+
+/// Draw magnitude and phase of an open-loop plant's response G(jω) (no margins).
+pub fn draw_plant_bode(
+    title: &str,
+    data: &BodeData,
+    path: &Path,
+) -> Result<PlotSummary, PlotError> {
+    if data.omega.len() < 2 || !data.mag_db.iter().any(|v| v.is_finite()) {
+        return Err(PlotError::Loop(
+            "Bode plot needs at least two frequencies with a finite response".into(),
+        ));
+    }
+    render(
+        &BodeFigure {
+            title,
+            data,
+            margins: None,
         },
         path,
         (style::WIDTH, 2 * style::PANEL_HEIGHT),

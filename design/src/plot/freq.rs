@@ -130,8 +130,15 @@ fn low_frequency_type(w: &[f64], mag: &[f64]) -> i64 {
     }
 }
 
+/// [`bode_from_response`] of the loop `l` on `omega`.
 pub fn bode_data(l: &DiscreteLoop, omega: &[f64]) -> BodeData {
     let resp: Vec<Complex<f64>> = omega.iter().map(|&w| l.eval(w)).collect();
+    bode_from_response(omega, &resp)
+}
+
+/// Magnitude and unwrapped phase of a frequency response `resp` sampled at `omega` (any
+/// system, discrete or continuous: the phase starts on the low-frequency asymptote's branch).
+pub fn bode_from_response(omega: &[f64], resp: &[Complex<f64>]) -> BodeData {
     let mag: Vec<f64> = resp.iter().map(|r| r.norm()).collect();
     let start = -90.0 * low_frequency_type(omega, &mag) as f64;
     let mut phase_deg: Vec<f64> = Vec::with_capacity(resp.len());

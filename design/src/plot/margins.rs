@@ -34,7 +34,7 @@ use nalgebra::Complex;
 use serde::Serialize;
 
 /// Stability margins (see the module docs); `None` where there is no such crossing.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Margins {
     /// The nominal closed loop is stable (every eigenvalue strictly inside the unit circle).
     pub closed_loop_stable: bool,

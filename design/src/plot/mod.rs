@@ -22,8 +22,8 @@ mod render;
 pub mod style;
 pub mod time;
 
-pub use bode::draw_bode;
-pub use freq::{BodeData, DiscreteLoop, bode_data, log_grid, wrap_deg};
+pub use bode::{draw_bode, draw_plant_bode};
+pub use freq::{BodeData, DiscreteLoop, bode_data, bode_from_response, log_grid, wrap_deg};
 pub use lqg::{artifact_loop, disturbance_states, lqg_loop};
 pub use margins::{Margins, closed_loop_stable, margins};
 pub use poles::{PoleSet, draw_pole_map, poles, schedule_pole_sets};
