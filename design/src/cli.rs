@@ -39,6 +39,8 @@ enum Command {
     Zeros(cmd::zeros::ZerosArgs),
     /// Bode plot of the open-loop plant for one input/output pair at an operating point.
     Bode(cmd::bode::BodeArgs),
+    /// Reduced-order model (modal or balanced truncation), its error bound and measured error.
+    Reduce(cmd::reduce::ReduceArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -57,5 +59,6 @@ pub fn main() -> ExitCode {
         Command::Tune(a) => cmd::tune::run(a),
         Command::Zeros(a) => cmd::zeros::run(a),
         Command::Bode(a) => cmd::bode::run(a),
+        Command::Reduce(a) => cmd::reduce::run(a),
     }
 }

@@ -16,7 +16,9 @@
 
 pub mod beam_zero;
 pub mod plant;
+pub mod reduce;
 pub mod response;
+pub mod spectral;
 pub mod zeros;
 
 pub use plant::{OutputSet, Plant, PlantArgs};
@@ -56,6 +58,14 @@ pub enum AnalysisError {
     /// Reading a controller artifact.
     #[error("{path}: {message}")]
     Artifact { path: String, message: String },
+}
+
+/// The eigenvalues of A after Osborne's balancing ([`zeros::osborne`]): a stiff FEM model's
+/// ‖A‖ ≈ 1e11 costs the unbalanced eigenvalues six digits (ε·‖A‖), balancing gives them back.
+pub fn poles(a: &DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, LtiError> {
+    let t = zeros::osborne(a);
+    let n = a.nrows();
+    crate::lti::poles(&DMatrix::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]))
 }
 
 /// A continuous state-space model ẋ = A x + B u, y = C x + D u.

@@ -31,7 +31,7 @@ pub fn siso(ss: &Ss, i: usize, o: usize, omega: &[f64]) -> Vec<Complex<f64>> {
 /// A log-spaced grid of `n` frequencies over [lo, hi] with every lightly damped pole's natural
 /// frequency |λ| inside it added (so that no resonance peak falls between two points), sorted.
 pub fn grid(ss: &Ss, lo: Option<f64>, hi: Option<f64>, n: usize) -> Vec<f64> {
-    let poles = crate::lti::poles(&ss.a).unwrap_or_default();
+    let poles = crate::analysis::poles(&ss.a).unwrap_or_default();
     let mags: Vec<f64> = poles
         .iter()
         .map(|p| p.norm())

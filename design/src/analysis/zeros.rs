@@ -123,23 +123,13 @@ pub fn rosenbrock_residual(ss: &Ss, s: Complex<f64>) -> f64 {
     sorted[k - 1] / max
 }
 
-type Quad = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
-
-fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &DMatrix<f64>) -> DMatrix<f64> {
-    let (n, m, p) = (a.nrows(), b.ncols(), c.nrows());
-    let mut s = DMatrix::zeros(n + p, n + m);
-    s.view_mut((0, 0), (n, n)).copy_from(a);
-    s.view_mut((0, n), (n, m)).copy_from(b);
-    s.view_mut((n, 0), (p, n)).copy_from(c);
-    s.view_mut((n, n), (p, m)).copy_from(d);
-    s
-}
-
-/// T⁻¹AT, T⁻¹B, CT with T diagonal (powers of 2, Osborne's iteration on A), then unit-norm
-/// columns of B and rows of C: neither a state similarity nor input/output scaling moves a zero.
-fn balanced(ss: &Ss) -> Quad {
-    let (mut a, mut b, mut c, mut d) = (ss.a.clone(), ss.b.clone(), ss.c.clone(), ss.d.clone());
+/// The diagonal T (powers of 2) of Osborne's iteration that balances the off-diagonal row and
+/// column norms of T⁻¹AT: states of very different scales (a stiff FEM model's positions and
+/// rates) become comparable, which the rank decisions and iterations need.
+pub fn osborne(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
+    let mut a = a.clone();
+    let mut t = vec![1.0; n];
     for _ in 0..100 {
         let mut changed = false;
         for i in 0..n {
@@ -162,22 +152,44 @@ fn balanced(ss: &Ss) -> Quad {
             }
             if (cc + rr) < 0.95 * (col + row) {
                 changed = true;
-                // x_i → f·x_i: column i of A and C times f, row i of A and B over f.
+                t[i] *= f;
                 for k in 0..n {
                     a[(k, i)] *= f;
                     a[(i, k)] /= f;
-                }
-                for k in 0..c.nrows() {
-                    c[(k, i)] *= f;
-                }
-                for k in 0..b.ncols() {
-                    b[(i, k)] /= f;
                 }
             }
         }
         if !changed {
             break;
         }
+    }
+    t
+}
+
+type Quad = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+
+fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, m, p) = (a.nrows(), b.ncols(), c.nrows());
+    let mut s = DMatrix::zeros(n + p, n + m);
+    s.view_mut((0, 0), (n, n)).copy_from(a);
+    s.view_mut((0, n), (n, m)).copy_from(b);
+    s.view_mut((n, 0), (p, n)).copy_from(c);
+    s.view_mut((n, n), (p, m)).copy_from(d);
+    s
+}
+
+/// T⁻¹AT, T⁻¹B, CT with T = diag([`osborne`]), then unit-norm columns of B and rows of C:
+/// neither a state similarity nor input/output scaling moves a zero.
+fn balanced(ss: &Ss) -> Quad {
+    let t = osborne(&ss.a);
+    let (mut a, mut b, mut c, mut d) = (ss.a.clone(), ss.b.clone(), ss.c.clone(), ss.d.clone());
+    let n = a.nrows();
+    for i in 0..n {
+        for k in 0..n {
+            a[(k, i)] *= t[i] / t[k];
+        }
+        b.row_mut(i).scale_mut(1.0 / t[i]);
+        c.column_mut(i).scale_mut(t[i]);
     }
     for j in 0..b.ncols() {
         let s = b.column(j).norm();

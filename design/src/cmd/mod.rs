@@ -9,6 +9,7 @@ pub mod inspect;
 pub mod linearize;
 pub mod modes;
 pub mod plot;
+pub mod reduce;
 pub mod report;
 pub mod robustness;
 pub mod simulate;
