@@ -41,6 +41,10 @@ enum Command {
     Bode(cmd::bode::BodeArgs),
     /// Reduced-order model (modal or balanced truncation), its error bound and measured error.
     Reduce(cmd::reduce::ReduceArgs),
+    /// Pole–zero map in the s-plane (log-polar, ζ/ωₙ grid): plant, and a controller's closed loop.
+    Pzmap(cmd::pzmap::PzmapArgs),
+    /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
+    Shapes(cmd::shapes::ShapesArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -60,5 +64,7 @@ pub fn main() -> ExitCode {
         Command::Zeros(a) => cmd::zeros::run(a),
         Command::Bode(a) => cmd::bode::run(a),
         Command::Reduce(a) => cmd::reduce::run(a),
+        Command::Pzmap(a) => cmd::pzmap::run(a),
+        Command::Shapes(a) => cmd::shapes::run(a),
     }
 }

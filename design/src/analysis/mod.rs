@@ -18,6 +18,7 @@ pub mod beam_zero;
 pub mod plant;
 pub mod reduce;
 pub mod response;
+pub mod shapes;
 pub mod spectral;
 pub mod zeros;
 

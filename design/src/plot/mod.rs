@@ -19,6 +19,8 @@ pub mod lqg;
 pub mod margins;
 pub mod poles;
 mod render;
+pub mod shapes;
+pub mod splane;
 pub mod style;
 pub mod time;
 
@@ -28,6 +30,7 @@ pub use lqg::{artifact_loop, disturbance_states, lqg_loop};
 pub use margins::{Margins, closed_loop_stable, margins};
 pub use poles::{PoleSet, draw_pole_map, poles, schedule_pole_sets};
 pub use render::Format;
+pub use splane::{draw_s_plane, wn_zeta, z_to_s};
 pub use time::{Group, Panel, Select, Trace, draw_time, parse_signals, time_panels};
 
 use thiserror::Error;
