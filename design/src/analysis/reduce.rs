@@ -23,6 +23,15 @@ pub enum Method {
     Balanced,
 }
 
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Modal => "modal",
+            Method::Balanced => "balanced",
+        })
+    }
+}
+
 impl std::str::FromStr for Method {
     type Err = String;
     fn from_str(s: &str) -> Result<Method, String> {
@@ -125,7 +134,8 @@ pub fn reduce(full: &Ss, order: usize, method: Method) -> Result<Reduced, Analys
     let (vs, wsr, bound) = match method {
         Method::Balanced => {
             let (s, v, w) = balanced_basis(&stable, r)?;
-            (v, w, Some(2.0 * s[r..].iter().sum::<f64>()))
+            // 0.0 + …: an empty sum of floats is −0.0.
+            (v, w, Some(0.0 + 2.0 * s[r..].iter().sum::<f64>()))
         }
         Method::Modal => {
             let (v, w) = modal_basis(&stable, r, n_u)?;

@@ -73,7 +73,7 @@ pub fn report(args: &ReduceArgs) -> Result<String, AnalysisError> {
     }
     let mut s = format!("{}\n", plant.describe());
     s += &format!(
-        "{:?} truncation to {} of {} states ({} kept exactly: marginally stable or unstable)\n",
+        "{} truncation to {} of {} states ({} kept exactly: marginally stable or unstable)\n",
         red.method,
         args.order,
         plant.lin.a.nrows(),

@@ -3,7 +3,7 @@
 //! schedule, the stability certificate, and the artifact.
 
 use super::{bad_input, print};
-use crate::synth::{Design, SynthError, Synthesis, synth_model, synth_rig};
+use crate::synth::{Design, Reduction, SynthError, Synthesis, synth_model, synth_rig_reduced};
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
@@ -12,7 +12,11 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(
     after_help = "Examples:\n  design synth configs/rig2dof-horizontal.toml --design configs/design-2dof.toml -o ctl.bin\n  \
-design synth --model ss.json --design my-design.toml -o ctl.bin --json\n\n\
+design synth --model ss.json --design my-design.toml -o ctl.bin --json\n  \
+design synth configs/rig1dof-horizontal.toml --design configs/design-1dof.toml --reduce balanced:5 -o ctl.bin\n\n\
+--reduce METHOD:N designs on a reduced model of N states (balanced or modal truncation at the nominal \
+point, one basis for the whole schedule; `design reduce` shows its error); the reduced controller's \
+closed loop with the full plant is checked at every grid point (docs/analysis.md).\n\
 ss.json: {\"continuous\": true|false, \"ts\": 0.001, \"a\": [[..]], \"b\": [[..]], \"c_m\": [[..]], \"c_p\": [[..]], \
 \"c_v\": [[..]], \"states\": [..], \"measurements\": [..]} (row-major; one grid point).\n\
 Exit status: 0 written, 1 synthesis failed (not stabilisable, certificate), 2 bad input.\n\
@@ -32,6 +36,9 @@ pub struct SynthArgs {
     /// Where to write the controller artifact.
     #[arg(short, long, value_name = "CTL_BIN")]
     pub output: PathBuf,
+    /// Design on a reduced model: balanced:N or modal:N (rig designs only).
+    #[arg(long, value_name = "METHOD:N", conflicts_with = "model")]
+    pub reduce: Option<Reduction>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -40,7 +47,7 @@ pub struct SynthArgs {
 /// Run the command.
 pub fn run(args: SynthArgs) -> ExitCode {
     let result = Design::load(&args.design).and_then(|design| match (&args.rig, &args.model) {
-        (Some(rig), _) => synth_rig(rig, &design),
+        (Some(rig), _) => synth_rig_reduced(rig, &design, args.reduce),
         (None, Some(model)) => synth_model(model, &design),
         (None, None) => Err(SynthError::Parse {
             path: "command line".into(),

@@ -20,6 +20,7 @@ pub mod design_file;
 mod error;
 pub mod payload;
 pub mod point;
+pub mod reduced;
 pub mod rig;
 pub mod schedule;
 pub mod source;
@@ -30,7 +31,8 @@ pub use error::SynthError;
 pub use point::{
     FF_ORDER, FeedForward, PlantPoint, PointDesign, Settings, design_point, feed_forward,
 };
-pub use rig::synth_rig;
+pub use reduced::Reduction;
+pub use rig::{synth_rig, synth_rig_reduced};
 pub use schedule::{Certificate, Schedule, build_schedule, interpolate, label};
 pub use source::UserModel;
 pub use to_artifact::{Meta, digest, to_artifact};
@@ -148,9 +150,25 @@ pub fn synthesize<F>(
 where
     F: Fn(&[f64]) -> Result<PlantPoint, SynthError> + Sync,
 {
-    let start = Instant::now();
     let first: Vec<f64> = axes.iter().map(|a| a.grid[0]).collect();
     let settings = settings(design, &plant(&first)?, r_v_default)?;
+    synthesize_with(design, meta, axes, limits, settings, plant)
+}
+
+/// [`synthesize`] with the weights and noise already resolved (a reduced design model takes
+/// them from the full one: [`reduced`]).
+pub fn synthesize_with<F>(
+    design: &Design,
+    meta: Meta,
+    axes: Vec<Axis>,
+    limits: Limits,
+    settings: Settings,
+    plant: F,
+) -> Result<Synthesis, SynthError>
+where
+    F: Fn(&[f64]) -> Result<PlantPoint, SynthError> + Sync,
+{
+    let start = Instant::now();
     let schedule = build_schedule(&axes, &settings, plant)?;
     let max_residual = schedule
         .points

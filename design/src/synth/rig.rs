@@ -210,6 +210,15 @@ pub fn rig_plant(rig: &Rig, axes: &[Axis], at: &[f64], ts: f64) -> Result<PlantP
 
 /// Synthesis for a rig: the schedule over the design's axes (or the rig's default ones).
 pub fn synth_rig(rig_path: &Path, design: &Design) -> Result<Synthesis, SynthError> {
+    synth_rig_reduced(rig_path, design, None)
+}
+
+/// [`synth_rig`], on a reduced design model when `reduction` is given (see [`super::reduced`]).
+pub fn synth_rig_reduced(
+    rig_path: &Path,
+    design: &Design,
+    reduction: Option<super::Reduction>,
+) -> Result<Synthesis, SynthError> {
     let rig = model::config::load_rig(rig_path).map_err(|e| SynthError::Model(e.to_string()))?;
     let axes = match &design.axes {
         Some(a) => a.clone(),
@@ -298,9 +307,14 @@ pub fn synth_rig(rig_path: &Path, design: &Design) -> Result<Synthesis, SynthErr
         ts,
         &limits.rate_max,
     )?;
-    let mut s = synthesize(design, meta, axes, limits, Some(r_v), |at| {
-        rig_plant(&rig, &axes_for_plant, at, ts)
-    })?;
+    let mut s = match reduction {
+        None => synthesize(design, meta, axes, limits, Some(r_v), |at| {
+            rig_plant(&rig, &axes_for_plant, at, ts)
+        })?,
+        Some(red) => {
+            super::reduced::synthesize_reduced(&rig, design, meta, axes, limits, r_v, &red, &probe)?
+        }
+    };
     s.artifact.payload_estimator = estimator;
     // The daemon's own checks, so that design never writes what rtd would refuse.
     ctl::verify::verify(&s.artifact, Some(&rig), ctl::verify::Override::default()).map_err(
