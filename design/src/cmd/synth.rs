@@ -13,10 +13,12 @@ use std::process::ExitCode;
 #[command(
     after_help = "Examples:\n  design synth configs/rig2dof-horizontal.toml --design configs/design-2dof.toml -o ctl.bin\n  \
 design synth --model ss.json --design my-design.toml -o ctl.bin --json\n  \
-design synth configs/rig1dof-horizontal.toml --design configs/design-1dof.toml --reduce balanced:5 -o ctl.bin\n\n\
+design synth configs/rig1dof-horizontal.toml --design configs/design-1dof.toml --reduce modal:6 -o ctl.bin\n\n\
 --reduce METHOD:N designs on a reduced model of N states (balanced or modal truncation at the nominal \
 point, one basis for the whole schedule; `design reduce` shows its error); the reduced controller's \
-closed loop with the full plant is checked at every grid point (docs/analysis.md).\n\
+closed loop with the full plant is checked at every grid point and an unstable one refused. On the shipped \
+2-mode 1DOF rig (6 states) every N < 6 is refused (spillover); with 4 modes per link modal:6 passes \
+(docs/analysis.md).\n\
 ss.json: {\"continuous\": true|false, \"ts\": 0.001, \"a\": [[..]], \"b\": [[..]], \"c_m\": [[..]], \"c_p\": [[..]], \
 \"c_v\": [[..]], \"states\": [..], \"measurements\": [..]} (row-major; one grid point).\n\
 Exit status: 0 written, 1 synthesis failed (not stabilisable, certificate), 2 bad input.\n\
@@ -56,7 +58,11 @@ pub fn run(args: SynthArgs) -> ExitCode {
     });
     let s = match result {
         Ok(s) => s,
-        Err(e @ (SynthError::Numerics { .. } | SynthError::Certificate { .. })) => {
+        Err(
+            e @ (SynthError::Numerics { .. }
+            | SynthError::Certificate { .. }
+            | SynthError::FullPlant { .. }),
+        ) => {
             eprintln!("error: {e}");
             return ExitCode::from(1);
         }

@@ -41,6 +41,17 @@ pub enum SynthError {
         failed: usize,
         checked: usize,
     },
+    /// The controller designed on a reduced model destabilises the full plant (spillover).
+    #[error(
+        "--reduce {reduction}: the reduced controller destabilises the full {n}-state plant at {at} \
+         (ρ = {rho:.6}); keep more states"
+    )]
+    FullPlant {
+        reduction: String,
+        n: usize,
+        at: String,
+        rho: f64,
+    },
     /// The artifact could not be validated or written.
     #[error("{0}")]
     Ctl(String),

@@ -175,10 +175,12 @@ pub fn synthesize_reduced(
         }
     }
     if worst.0 >= 1.0 {
-        return Err(SynthError::Ctl(format!(
-            "--reduce {}:{}: the reduced controller destabilises the full {n}-state plant at {} (ρ = {:.6})",
-            red.method, red.order, worst.1, worst.0
-        )));
+        return Err(SynthError::FullPlant {
+            reduction: format!("{}:{}", red.method, red.order),
+            n,
+            at: worst.1,
+            rho: worst.0,
+        });
     }
     s.notes.push(format!(
         "reduced design model: {} truncation to {} of {n} states ({} kept exactly){}; with the full plant the closed loop's worst ρ over the grid points is {:.6} at {}",
