@@ -35,6 +35,16 @@ enum Command {
     Tune(cmd::tune::TuneArgs),
     /// The classic lab figures: `servo` (friction on/off) and `flex` (one vs two modes).
     Example(cmd::example::ExampleArgs),
+    /// Transmission zeros of the plant at an operating point (MIMO and per channel, NMP flagged).
+    Zeros(cmd::zeros::ZerosArgs),
+    /// Bode plot of the open-loop plant for one input/output pair at an operating point.
+    Bode(cmd::bode::BodeArgs),
+    /// Reduced-order model (modal or balanced truncation), its error bound and measured error.
+    Reduce(cmd::reduce::ReduceArgs),
+    /// Pole–zero map in the s-plane (log-polar, ζ/ωₙ grid): plant, and a controller's closed loop.
+    Pzmap(cmd::pzmap::PzmapArgs),
+    /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
+    Shapes(cmd::shapes::ShapesArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -51,5 +61,10 @@ pub fn main() -> ExitCode {
         Command::Report(a) => cmd::report::run(a),
         Command::Example(a) => cmd::example::run(a),
         Command::Tune(a) => cmd::tune::run(a),
+        Command::Zeros(a) => cmd::zeros::run(a),
+        Command::Bode(a) => cmd::bode::run(a),
+        Command::Reduce(a) => cmd::reduce::run(a),
+        Command::Pzmap(a) => cmd::pzmap::run(a),
+        Command::Shapes(a) => cmd::shapes::run(a),
     }
 }
