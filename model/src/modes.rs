@@ -28,13 +28,14 @@ pub struct ModeReport {
 }
 
 /// The tip body each link carries at `payload`: the payload on the last link; for link 1 of a 2DOF arm,
-/// the elbow motor, hub 2 and link 2 locked straight with the payload.
+/// the elbow motor (mass and housing), hub 2, rotor 2 and link 2 locked straight with the payload: mass,
+/// static moment and inertia about link 1's tip (link 2 and the payload lie beyond it along the tangent).
 pub fn tip_bodies(rig: &Rig, payload: f64) -> Vec<TipBody> {
     let nj = rig.n_joints();
     let mut tips = vec![
         TipBody {
             mass: payload,
-            inertia: 0.0
+            ..TipBody::default()
         };
         nj
     ];
@@ -42,10 +43,15 @@ pub fn tip_bodies(rig: &Rig, payload: f64) -> Vec<TipBody> {
         let b2 = &rig.links[1].beam;
         let (m2, l2) = (b2.mass(), b2.length);
         let e = &rig.joints[1];
+        // With θ_b2 locked, rotor 2 turns with the housing (its own inertia, not the reflected one).
+        let rotor = crate::actuator::Actuator::new(&e.motor, rig.fidelity.actuator).rotor_inertia
+            / (e.motor.gear_ratio * e.motor.gear_ratio);
         tips[0] = TipBody {
             mass: e.motor.mass + m2 + payload,
+            static_moment: 0.5 * m2 * l2 + payload * l2,
             inertia: e.motor.housing_inertia
                 + e.hub.inertia
+                + rotor
                 + m2 * l2 * l2 / 3.0
                 + payload * l2 * l2,
         };

@@ -82,6 +82,7 @@ fn tip_mass_modes_match_the_tip_mass_frequency_equation() {
         let tip = TipBody {
             mass: ratio * rho_a * l,
             inertia: 0.0,
+            static_moment: 0.0,
         };
         let modes = ClampedFree::from_params(l, ei, rho_a, tip, 5).unwrap();
         let want = closed_form_roots(ratio, 5);
@@ -143,6 +144,7 @@ fn payload_enters_the_fixed_basis_affinely_and_approximates_the_exact_modes() {
             TipBody {
                 mass: mp,
                 inertia: 0.0,
+                static_moment: 0.0,
             },
             1,
         )
@@ -192,6 +194,7 @@ fn fem_with_tip_mass_agrees_with_the_exact_tip_mass_modes() {
     let tip = TipBody {
         mass: 0.1,
         inertia: 2e-4,
+        static_moment: 0.0,
     };
     let exact = ClampedFree::from_params(l, ei, rho_a, tip, 3).unwrap().hz();
     let f = FemMesh::new(l, 20).frequencies(ei, rho_a, tip).unwrap();

@@ -176,7 +176,8 @@ fn linearisation_depends_on_theta_b2_only_through_the_arm_shape() {
     assert!((&a0 - &a2).amax() > 1e-3 * a0.amax());
 }
 
-/// The textbook rigid two-link arm (uniform rods, point masses, hub and rotor inertias).
+/// The textbook rigid two-link arm (uniform rods, point masses, hub and rotor inertias). Rotor 2 turns
+/// at θ̇_1 + N_2θ̇_2 (it rides on link 1): T = ½J_m2(θ̇_1 + N_2θ̇_2)², the seed's J₂N₂ coupling.
 fn rigid_mass_matrix(rig: &model::Rig, theta2: f64, payload: f64) -> [[f64; 3]; 3] {
     let (b1, b2) = (&rig.links[0].beam, &rig.links[1].beam);
     let (m1, l1, m2, l2) = (b1.mass(), b1.length, b2.mass(), b2.length);
@@ -187,8 +188,10 @@ fn rigid_mass_matrix(rig: &model::Rig, theta2: f64, payload: f64) -> [[f64; 3]; 
     let jh2 = j2.hub.inertia;
     let jr1 = j1.motor.gear_ratio.powi(2) * j1.motor.inertia;
     let jr2 = j2.motor.gear_ratio.powi(2) * j2.motor.inertia;
+    let (jm2, n2) = (j2.motor.inertia, j2.motor.gear_ratio);
     let c2 = theta2.cos();
-    let m11 = jh1
+    let m11 = jm2
+        + jh1
         + jr1
         + m1 * l1 * l1 / 3.0
         + me * l1 * l1
@@ -196,7 +199,10 @@ fn rigid_mass_matrix(rig: &model::Rig, theta2: f64, payload: f64) -> [[f64; 3]; 
         + jh2
         + m2 * (l1 * l1 + l2 * l2 / 3.0 + l1 * l2 * c2)
         + payload * (l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2);
-    let m12 = jh2 + m2 * (l2 * l2 / 3.0 + l1 * l2 * c2 / 2.0) + payload * (l2 * l2 + l1 * l2 * c2);
+    let m12 = n2 * jm2
+        + jh2
+        + m2 * (l2 * l2 / 3.0 + l1 * l2 * c2 / 2.0)
+        + payload * (l2 * l2 + l1 * l2 * c2);
     let m22 = jh2 + jr2 + m2 * l2 * l2 / 3.0 + payload * l2 * l2;
     let _ = GRAVITY;
     [[m11, m12, 0.0], [m12, m22, 0.0], [0.0; 3]]

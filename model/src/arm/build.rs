@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::ModelError;
-use crate::beam::{ClampedFree, FemMesh, TipBody};
+use crate::beam::{ClampedFree, FemMesh};
 use crate::config::{BeamModel, Rig};
 use crate::linalg::gen_sym_eig;
 use nalgebra::DMatrix;
@@ -23,27 +23,7 @@ impl ArmModel {
             })
             .collect();
 
-        // Reference tip bodies.
-        let mut tips = vec![
-            TipBody {
-                mass: rig.payload,
-                inertia: 0.0
-            };
-            nj
-        ];
-        if nj == 2 {
-            let b2 = &rig.links[1].beam;
-            let m2 = b2.mass();
-            let l2 = b2.length;
-            let elbow = &rig.joints[1];
-            tips[0] = TipBody {
-                mass: elbow.motor.mass + m2 + rig.payload,
-                inertia: elbow.motor.housing_inertia
-                    + elbow.hub.inertia
-                    + m2 * l2 * l2 / 3.0
-                    + rig.payload * l2 * l2,
-            };
-        }
+        let tips = crate::modes::tip_bodies(rig, rig.payload);
 
         let mut links = Vec::with_capacity(nj);
         let mut offset = nj;
@@ -71,6 +51,11 @@ impl ArmModel {
                     psi.push(basis.eval(k, x)[0]);
                 }
             }
+            let mut gram = Vec::with_capacity(points.len() * n * n);
+            for &(x, _) in &points {
+                gram.extend(basis.slope_gram(b.length, x));
+            }
+            let tip_gram = basis.slope_gram(b.length, b.length);
             let tip_psi: Vec<f64> = (0..n).map(|k| basis.eval(k, b.length)[0]).collect();
             let tip_slope: Vec<f64> = (0..n).map(|k| basis.eval(k, b.length)[1]).collect();
             // Link 1's points move with θ_b1 and q_1; link 2's with everything (θ_b1, θ_b2, q_1, q_2).
@@ -86,8 +71,10 @@ impl ArmModel {
                 offset,
                 points,
                 psi,
+                gram,
                 tip_psi,
                 tip_slope,
+                tip_gram,
                 active,
             });
             offset += n;
@@ -121,7 +108,11 @@ impl ArmModel {
             e2[1] = 1.0;
             add_rot(&beta1, rig.joints[1].motor.housing_inertia);
             add_rot(&alpha2, joints[1].hub_inertia);
-            add_rot(&e2, joints[1].actuator.rotor_inertia);
+            // Rotor 2 spins at N θ̇_b2 relative to its housing, which turns with link 1's tip
+            // tangent: T = ½J_m(β̇_1 + Nθ̇_b2)² = ½(N²J_m)(θ̇_b2 + β̇_1/N)² (the seed's J₂N₂φ'₁ᵢ(L₁)/μ₁).
+            let gear = rig.joints[1].motor.gear_ratio;
+            let rotor2: Vec<f64> = e2.iter().zip(&beta1).map(|(e, b)| e + b / gear).collect();
+            add_rot(&rotor2, joints[1].actuator.rotor_inertia);
         }
 
         // Stiffness and modal damping per link.
@@ -144,6 +135,8 @@ impl ArmModel {
             for r in 0..n {
                 for c in 0..n {
                     mb[(r, c)] += tips[j].mass * l.tip_psi[r] * l.tip_psi[c]
+                        + tips[j].static_moment
+                            * (l.tip_psi[r] * l.tip_slope[c] + l.tip_slope[r] * l.tip_psi[c])
                         + tips[j].inertia * l.tip_slope[r] * l.tip_slope[c];
                 }
             }

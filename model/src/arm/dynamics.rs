@@ -32,6 +32,8 @@ pub struct Workspace {
     jb: [Vec<f64>; 2],
     /// ½m_t J_b0, v and ½m_t J_b1 + B_c of the rank-2 updates of link 2's M.
     wv: [Vec<f64>; 3],
+    /// The foreshortening sums of the current link.
+    fs: ShortenBuffers,
     /// M_c0 + m_p M_c1 for the payload `m_const_payload` it was last formed at (NaN: never).
     m_const: Vec<f64>,
     m_const_payload: f64,
@@ -68,6 +70,7 @@ impl Workspace {
             bc: vec![0.0; n],
             jb: [vec![0.0; n], vec![0.0; n]],
             wv: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            fs: ShortenBuffers::new(arm.links.iter().map(|l| l.basis.n()).max().unwrap_or(0)),
             m_const: vec![0.0; n * n],
             m_const_payload: f64::NAN,
             stage: [vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]],
@@ -75,6 +78,59 @@ impl Workspace {
             exponential: ExponentialBuffers::new(arm),
         }
     }
+}
+
+/// Per-link buffers of the foreshortening sums (sized for the largest link, n shape functions).
+#[derive(Debug, Clone)]
+pub(crate) struct ShortenBuffers {
+    /// G_m q, G_x q.
+    gq: Vec<f64>,
+    gxq: Vec<f64>,
+    /// Y q − ½A3 q: the J_α–q coupling of M (becomes `mcross`); A3 q, A3ᵀq̇, A3 q̇.
+    mcross: Vec<f64>,
+    a3q: Vec<f64>,
+    a3tqd: Vec<f64>,
+    a3qd: Vec<f64>,
+    /// P q and Σm Gq (q̇ᵀGq̇); then the link-vector part of Σm Bᵀv (`evec`).
+    pq: Vec<f64>,
+    evec: Vec<f64>,
+    /// A3 = Σm ψ(Gq)ᵀ, Y = Σm w G, P = Σm Gq(Gq)ᵀ (n²); X_acd = Σm (Gq)_a G_cd (n³).
+    a3: Vec<f64>,
+    y: Vec<f64>,
+    p: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl ShortenBuffers {
+    fn new(n: usize) -> Self {
+        let v = || vec![0.0; n];
+        ShortenBuffers {
+            gq: v(),
+            gxq: v(),
+            mcross: v(),
+            a3q: v(),
+            a3tqd: v(),
+            a3qd: v(),
+            pq: v(),
+            evec: v(),
+            a3: vec![0.0; n * n],
+            y: vec![0.0; n * n],
+            p: vec![0.0; n * n],
+            x: vec![0.0; n * n * n],
+        }
+    }
+}
+
+/// One link's foreshortening scalars (payload included when it rides on this link).
+struct ShortenSums {
+    /// qᵀG_m q, qᵀG_m q̇, q̇ᵀG_m q̇.
+    qgq: f64,
+    qgqd: f64,
+    qdgqd: f64,
+    /// Added to qᵀM_ψψq in M's J_αJ_αᵀ coefficient: −qᵀG_x q + ¼qᵀPq.
+    daa: f64,
+    /// The J_α coefficient of Σm Bᵀv beyond 2α̇ qᵀM_ψψq̇.
+    kappa: f64,
 }
 
 /// One link's configuration-dependent sums (payload included when it rides on this link).
@@ -89,6 +145,184 @@ struct LinkSums {
 }
 
 impl ArmModel {
+    /// The foreshortening sums of link `j` at (q, q̇) with a point mass `tip` at its tip and the link's
+    /// rate α̇ (see `inertia`). Fills `fs`: gq = G_m q, mcross, evec (the link-vector part of Σm Bᵀv
+    /// without −α̇²M_ψψq) and P.
+    #[allow(clippy::needless_range_loop)]
+    fn shorten_sums<const Q: usize>(
+        &self,
+        j: usize,
+        tip: f64,
+        ad: f64,
+        z: &[f64],
+        zd: &[f64],
+        fs: &mut ShortenBuffers,
+    ) -> ShortenSums {
+        let l = &self.links[j];
+        let li = &self.inertia.links[j];
+        let n = if Q == 0 { l.basis.n() } else { Q };
+        let (nn, nnn) = (n * n, n * n * n);
+        let q = &z[l.offset..l.offset + n];
+        let qd = &zd[l.offset..l.offset + n];
+        let ShortenBuffers {
+            gq,
+            gxq,
+            mcross,
+            a3q,
+            a3tqd,
+            a3qd,
+            pq,
+            evec,
+            a3,
+            y,
+            p,
+            x,
+        } = fs;
+        let (gq, gxq, mcross, a3q, a3tqd, a3qd, pq, evec) = (
+            &mut gq[..n],
+            &mut gxq[..n],
+            &mut mcross[..n],
+            &mut a3q[..n],
+            &mut a3tqd[..n],
+            &mut a3qd[..n],
+            &mut pq[..n],
+            &mut evec[..n],
+        );
+        let (a3, y, p, x) = (&mut a3[..nn], &mut y[..nn], &mut p[..nn], &mut x[..nnn]);
+        let (gm, gx, t3, t4) = (&li.gm[..nn], &li.gx[..nn], &li.t3[..nnn], &li.t4[..nn * nn]);
+        let (mut qgq, mut qgqd, mut qdgqd, mut qgxq, mut qgxqd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for a in 0..n {
+            let (mut g0, mut g1, mut x0) = (0.0, 0.0, 0.0);
+            for b in 0..n {
+                g0 += gm[a * n + b] * q[b];
+                g1 += gm[a * n + b] * qd[b];
+                x0 += gx[a * n + b] * q[b];
+            }
+            gq[a] = g0;
+            gxq[a] = x0;
+            qgq += q[a] * g0;
+            qgqd += qd[a] * g0;
+            qdgqd += qd[a] * g1;
+            qgxq += q[a] * x0;
+            qgxqd += qd[a] * x0;
+        }
+        // A3_ab = Σ_c T3_abc q_c, Y_bc = Σ_a q_a T3_abc.
+        y.fill(0.0);
+        for a in 0..n {
+            for b in 0..n {
+                let row = &t3[a * nn + b * n..a * nn + b * n + n];
+                let mut v = 0.0;
+                for c in 0..n {
+                    v += row[c] * q[c];
+                    y[b * n + c] += q[a] * row[c];
+                }
+                a3[a * n + b] = v;
+            }
+        }
+        let mut wqdgqd = 0.0;
+        for a in 0..n {
+            let (mut yq, mut a3q_a, mut a3qd_a, mut a3t, mut yqd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for b in 0..n {
+                yq += y[a * n + b] * q[b];
+                yqd += y[a * n + b] * qd[b];
+                a3q_a += a3[a * n + b] * q[b];
+                a3qd_a += a3[a * n + b] * qd[b];
+                a3t += a3[b * n + a] * qd[b];
+            }
+            wqdgqd += qd[a] * yqd;
+            mcross[a] = yq;
+            a3q[a] = a3q_a;
+            a3qd[a] = a3qd_a;
+            a3tqd[a] = a3t;
+        }
+        // X_acd = Σ_b T4_abcd q_b, P_ac = Σ_d X_acd q_d, (Σm Gq q̇ᵀGq̇)_a = Σ_cd X_acd q̇_c q̇_d.
+        x.fill(0.0);
+        for a in 0..n {
+            for b in 0..n {
+                let qb = q[b];
+                let src = &t4[(a * n + b) * nn..(a * n + b + 1) * nn];
+                let dst = &mut x[a * nn..(a + 1) * nn];
+                for cd in 0..nn {
+                    dst[cd] += qb * src[cd];
+                }
+            }
+        }
+        for a in 0..n {
+            let mut e = 0.0;
+            for c in 0..n {
+                let row = &x[a * nn + c * n..a * nn + c * n + n];
+                let (mut v, mut vd) = (0.0, 0.0);
+                for d in 0..n {
+                    v += row[d] * q[d];
+                    vd += row[d] * qd[d];
+                }
+                p[a * n + c] = v;
+                e += qd[c] * vd;
+            }
+            evec[a] = e;
+        }
+        if tip != 0.0 {
+            // The payload as one more point at ξ = L: c = G(L)q, c_d = G(L)q̇.
+            let (g_l, psi) = (&l.tip_gram[..nn], &l.tip_psi[..n]);
+            let (mut cq, mut cqd, mut cdqd, mut wl, mut wdl) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for a in 0..n {
+                let (mut c0, mut c1) = (0.0, 0.0);
+                for b in 0..n {
+                    c0 += g_l[a * n + b] * q[b];
+                    c1 += g_l[a * n + b] * qd[b];
+                }
+                cq += q[a] * c0;
+                cqd += qd[a] * c0;
+                cdqd += qd[a] * c1;
+                wl += psi[a] * q[a];
+                wdl += psi[a] * qd[a];
+                // c_a, kept in pq's slot until P q is formed below.
+                pq[a] = c0;
+            }
+            let len = l.length;
+            qgq += tip * cq;
+            qgqd += tip * cqd;
+            qdgqd += tip * cdqd;
+            qgxq += tip * len * cq;
+            qgxqd += tip * len * cqd;
+            wqdgqd += tip * wl * cdqd;
+            for a in 0..n {
+                let ca = pq[a];
+                gq[a] += tip * ca;
+                gxq[a] += tip * len * ca;
+                mcross[a] += tip * wl * ca;
+                a3q[a] += tip * psi[a] * cq;
+                a3tqd[a] += tip * wdl * ca;
+                a3qd[a] += tip * psi[a] * cqd;
+                evec[a] += tip * ca * cdqd;
+                for c in 0..n {
+                    p[a * n + c] += tip * ca * pq[c];
+                }
+            }
+        }
+        let (mut qpq, mut qpqd) = (0.0, 0.0);
+        for a in 0..n {
+            let mut v = 0.0;
+            for c in 0..n {
+                v += p[a * n + c] * q[c];
+            }
+            pq[a] = v;
+            qpq += q[a] * v;
+            qpqd += qd[a] * v;
+        }
+        for a in 0..n {
+            mcross[a] -= 0.5 * a3q[a];
+            evec[a] += 2.0 * ad * (a3tqd[a] - a3qd[a]) + ad * ad * (gxq[a] - 0.5 * pq[a]);
+        }
+        ShortenSums {
+            qgq,
+            qgqd,
+            qdgqd,
+            daa: -qgxq + 0.25 * qpq,
+            kappa: 2.0 * ad * (-qgxqd + 0.5 * qpqd) + wqdgqd,
+        }
+    }
+
     /// The sums of link `j` at (q, q̇) with a point mass `tip` at its tip; writes M_ψψ q into `mq` and
     /// B_c into `bc`.
     ///
@@ -183,6 +417,7 @@ impl ArmModel {
             bc,
             jb,
             wv,
+            fs,
             m_const,
             m_const_payload,
             ..
@@ -206,18 +441,34 @@ impl ArmModel {
         let s1 = self.link_sums::<Q>(0, tip1, z, zd, mq, bc);
         let (s, c) = z[0].sin_cos();
         let ad = zd[0];
-        m[0] += s1.qmq;
-        rhs[..n].fill(0.0);
-        rhs[0] -= 2.0 * ad * s1.qmqd;
+        let f1s = self.shorten_sums::<Q>(0, tip1, ad, z, zd, fs);
         let n1 = if Q == 0 { l1.basis.n() } else { Q };
-        for (r, mk) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(&mq[..n1]) {
-            *r += ad * ad * mk;
+        let o1 = l1.offset;
+        m[0] += s1.qmq + f1s.daa;
+        for a in 0..n1 {
+            let row = &mut m[(o1 + a) * n..(o1 + a + 1) * n];
+            row[0] += fs.mcross[a];
+            for (b, mb) in row[o1..=o1 + a].iter_mut().enumerate() {
+                *mb += fs.p[a * n1 + b];
+            }
+        }
+        rhs[..n].fill(0.0);
+        rhs[0] -= 2.0 * ad * s1.qmqd + f1s.kappa;
+        for ((r, mk), e) in rhs[o1..o1 + n1]
+            .iter_mut()
+            .zip(&mq[..n1])
+            .zip(&fs.evec[..n1])
+        {
+            *r += ad * ad * mk - e;
         }
         for (gr, b) in grav[..n].iter_mut().zip(&bc[..n]) {
             *gr = g * c * b;
         }
-        grav[0] -= g * s * s1.sq;
-        let mut vg = g * (s * s1.sx + c * s1.sq);
+        grav[0] -= g * (s * s1.sq + 0.5 * c * f1s.qgq);
+        for (gr, gq) in grav[o1..o1 + n1].iter_mut().zip(&fs.gq[..n1]) {
+            *gr -= g * s * gq;
+        }
+        let mut vg = g * (s * (s1.sx - 0.5 * f1s.qgq) + c * s1.sq);
         if last == 0 {
             return vg;
         }
@@ -235,10 +486,12 @@ impl ArmModel {
         let (o, ao) = {
             let [a, b] = jo2;
             let psi = &l1.tip_psi[..n1];
+            let gram = &l1.tip_gram[..n1 * n1];
             eval_point_inline(
                 &f1,
                 l1.length,
                 psi,
+                gram,
                 l1.offset,
                 z,
                 zd,
@@ -254,6 +507,9 @@ impl ArmModel {
             ad += j * qd;
         }
         let s2 = self.link_sums::<Q>(1, p, z, zd, mq, bc);
+        let f2s = self.shorten_sums::<Q>(1, p, ad, z, zd, fs);
+        let n2 = if Q == 0 { l2.basis.n() } else { Q };
+        let o2 = l2.offset;
         let (s, c) = alpha.sin_cos();
         let (jox, joy) = (&jo2[0][..n], &jo2[1][..n]);
         let [jb0, jb1] = jb;
@@ -266,17 +522,23 @@ impl ArmModel {
             &mut w1[..n],
             &bc[..n],
         );
-        // M += m_t(J_b0J_b0ᵀ + J_b1J_b1ᵀ) − (S·q) sym(J_b0J_αᵀ) + sym(J_b1B_cᵀ) + qᵀM_ψψq J_αJ_αᵀ
-        //    = sym(J_b0 w0ᵀ) + sym(J_α vᵀ) + sym(J_b1 w1ᵀ) with w0 = ½m_t J_b0,
-        // v = ½qᵀM_ψψq J_α − (S·q) J_b0, w1 = ½m_t J_b1 + B_c (J_OᵀJ_O = J_bᵀJ_b as R is a rotation).
+        // M += m_t(J_b0J_b0ᵀ + J_b1J_b1ᵀ) + sym(J_b0 ΣB_xᵀ) + sym(J_b1 ΣB_yᵀ) + Σm BᵀB
+        //    = sym(J_b0 w0ᵀ) + sym(J_α vᵀ) + sym(J_b1 w1ᵀ) + E P Eᵀ with w0 = ½m_t J_b0 − E G_m q,
+        // v = ½(qᵀM_ψψq − qᵀG_x q + ¼qᵀPq) J_α − (S·q) J_b0 + E(mcross),
+        // w1 = ½m_t J_b1 + B_c − ½qᵀG_m q J_α (J_OᵀJ_O = J_bᵀJ_b as R is a rotation).
         let hm = 0.5 * s2.mt;
-        let hq = 0.5 * s2.qmq;
+        let hq = 0.5 * (s2.qmq + f2s.daa);
+        let hg = 0.5 * f2s.qgq;
         for r in 0..n {
             jb0[r] = c * jox[r] + s * joy[r];
             jb1[r] = -s * jox[r] + c * joy[r];
             w0[r] = hm * jb0[r];
             v[r] = hq * ja[r] - s2.sq * jb0[r];
-            w1[r] = hm * jb1[r] + bc[r];
+            w1[r] = hm * jb1[r] + bc[r] - hg * ja[r];
+        }
+        for a in 0..n2 {
+            w0[o2 + a] -= fs.gq[a];
+            v[o2 + a] += fs.mcross[a];
         }
         for (r, row) in m[..n * n].chunks_exact_mut(n).enumerate() {
             let (b0r, b1r, jar) = (jb0[r], jb1[r], ja[r]);
@@ -297,12 +559,18 @@ impl ArmModel {
                     b0r * w0[c] + w0r * b0[c] + jar * v[c] + vr * ja[c] + b1r * w1[c] + w1r * b1[c];
             }
         }
+        for a in 0..n2 {
+            let row = &mut m[(o2 + a) * n + o2..(o2 + a) * n + o2 + a + 1];
+            for (b, mb) in row.iter_mut().enumerate() {
+                *mb += fs.p[a * n2 + b];
+            }
+        }
         // Σ m Jᵀ a_p with Σmv and a_O in the link frame.
-        let mv0 = -2.0 * ad * s2.sqd - ad * ad * s2.sx;
-        let mv1 = -ad * ad * s2.sq;
+        let mv0 = -2.0 * ad * s2.sqd - ad * ad * (s2.sx - hg) - f2s.qdgqd;
+        let mv1 = -2.0 * ad * f2s.qgqd - ad * ad * s2.sq;
         let ab0 = c * ao[0] + s * ao[1];
         let ab1 = -s * ao[0] + c * ao[1];
-        let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd;
+        let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd - hg * ab1 + f2s.kappa;
         let (ao0, ao1) = (s2.mt * ao[0], s2.mt * ao[1]);
         let (gm, gs, gc) = (g * s2.mt, g * s * s2.sq, g * c);
         let (rhs_n, grav_n) = (&mut rhs[..n], &mut grav[..n]);
@@ -313,13 +581,18 @@ impl ArmModel {
                 + jb1[r] * mv1
                 + ka * ja[r]
                 + ab1 * bc[r];
-            grav_n[r] += gm * joy[r] - gs * ja[r] + gc * bc[r];
+            grav_n[r] += gm * joy[r] - (gs + gc * hg) * ja[r] + gc * bc[r];
         }
-        let n2 = if Q == 0 { l2.basis.n() } else { Q };
-        for (r, mk) in rhs[l2.offset..l2.offset + n2].iter_mut().zip(&mq[..n2]) {
-            *r += ad * ad * mk;
+        for (((r, gr), mk), (gq, e)) in rhs[o2..o2 + n2]
+            .iter_mut()
+            .zip(&mut grav[o2..o2 + n2])
+            .zip(&mq[..n2])
+            .zip(fs.gq[..n2].iter().zip(&fs.evec[..n2]))
+        {
+            *r += ad * ad * mk + ab0 * gq - e;
+            *gr -= g * s * gq;
         }
-        vg += g * (s2.mt * o[1] + s * s2.sx + c * s2.sq);
+        vg += g * (s2.mt * o[1] + s * (s2.sx - hg) + c * s2.sq);
         vg
     }
 

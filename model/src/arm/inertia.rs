@@ -11,8 +11,13 @@
 //!   Σmv = [−2α̇ S·q̇ − α̇² S_x, −α̇² S·q] (the α̇² S_xψ·q terms cancel);
 //! * Σ m g J_p,y = g (m_t J_O,y − sin α (S·q) J_α + cos α B_c), V_g = g (m_t O_y + sin α S_x + cos α S·q).
 //!
-//! The payload is a point of mass m_p at ξ = L, ψ = ψ(L) on the last link, so all of these are affine in
-//! m_p; the configuration-independent part of M is stored as M_c0 + m_p M_c1.
+//! The foreshortening u = ξ − ½qᵀG(ξ)q (see `arm`) adds −E Gq to B's first row and −½qᵀGq J_α to its
+//! second, and R[−q̇ᵀGq̇, 2α̇u̇ + α̇²·½qᵀGq] to the convective acceleration. Its sums need
+//! G_m = ΣmG, G_x = ΣmξG, T3_abc = Σmψ_a G_bc and T4_abcd = Σm G_ab G_cd, which `dynamics` contracts
+//! with q and q̇ (P = Σm Gq(Gq)ᵀ, Y = Σm w G, …; O(n⁴) per link for n shape functions).
+//!
+//! The payload is a point of mass m_p at ξ = L, ψ = ψ(L), G = G(L) on the last link, so all of these are
+//! affine in m_p; the configuration-independent part of M is stored as M_c0 + m_p M_c1.
 
 use super::LinkBody;
 
@@ -28,6 +33,12 @@ pub struct LinkInertia {
     pub s: Vec<f64>,
     /// M_ψψ = Σ m ψψᵀ (row-major n×n).
     pub mpp: Vec<f64>,
+    /// G_m = Σ m G and G_x = Σ m ξ G (row-major n×n).
+    pub gm: Vec<f64>,
+    pub gx: Vec<f64>,
+    /// T3 = Σ m ψ_a G_bc (n³) and T4 = Σ m G_ab G_cd (n⁴), row-major.
+    pub t3: Vec<f64>,
+    pub t4: Vec<f64>,
     /// J_α, the constant row of ∂α/∂z (ndof).
     pub j_alpha: Vec<f64>,
     /// B_c = S_x J_α + E S (ndof), and its change per kg of tip mass L J_α + E ψ(L).
@@ -67,8 +78,23 @@ impl FloatingFrame {
             let mut s = vec![0.0; n];
             let mut sxpsi = vec![0.0; n];
             let mut mpp = vec![0.0; n * n];
+            let (mut gm, mut gx) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let (mut t3, mut t4) = (vec![0.0; n * n * n], vec![0.0; n * n * n * n]);
             for (i, &(xi, m)) in l.points.iter().enumerate() {
                 let psi = &l.psi[i * n..(i + 1) * n];
+                let g = &l.gram[i * n * n..(i + 1) * n * n];
+                for (ab, gab) in g.iter().enumerate() {
+                    gm[ab] += m * gab;
+                    gx[ab] += m * xi * gab;
+                    for (cd, gcd) in g.iter().enumerate() {
+                        t4[ab * n * n + cd] += m * gab * gcd;
+                    }
+                }
+                for (a, pa) in psi.iter().enumerate() {
+                    for (bc, gbc) in g.iter().enumerate() {
+                        t3[a * n * n + bc] += m * pa * gbc;
+                    }
+                }
                 mass += m;
                 sx += m * xi;
                 ixx += m * xi * xi;
@@ -116,6 +142,10 @@ impl FloatingFrame {
                 sx,
                 s,
                 mpp,
+                gm,
+                gx,
+                t3,
+                t4,
                 j_alpha: ja.clone(),
                 bc,
                 bc_tip,

@@ -75,6 +75,7 @@ impl ArmModel {
                 &f1,
                 xi,
                 &l1.psi[i * n1..(i + 1) * n1],
+                &l1.gram[i * n1 * n1..(i + 1) * n1 * n1],
                 l1.offset,
                 z,
                 zd,
@@ -85,10 +86,30 @@ impl ArmModel {
         }
         let (tip_p, tip_a) = {
             let [a, b] = jo2;
-            eval_point(&f1, l1.length, &l1.tip_psi, l1.offset, z, zd, a, b)
+            eval_point(
+                &f1,
+                l1.length,
+                &l1.tip_psi,
+                &l1.tip_gram,
+                l1.offset,
+                z,
+                zd,
+                a,
+                b,
+            )
         };
         if last == 0 {
-            let (p, a) = eval_point(&f1, l1.length, &l1.tip_psi, l1.offset, z, zd, jx, jy);
+            let (p, a) = eval_point(
+                &f1,
+                l1.length,
+                &l1.tip_psi,
+                &l1.tip_gram,
+                l1.offset,
+                z,
+                zd,
+                jx,
+                jy,
+            );
             vg += accumulate(self.payload, g, p, a, jx, jy, &l1.active, n, m, rhs, grav);
         } else {
             let l2 = &self.links[1];
@@ -112,6 +133,7 @@ impl ArmModel {
                     &f2,
                     xi,
                     &l2.psi[i * n2..(i + 1) * n2],
+                    &l2.gram[i * n2 * n2..(i + 1) * n2 * n2],
                     l2.offset,
                     z,
                     zd,
@@ -120,7 +142,17 @@ impl ArmModel {
                 );
                 vg += accumulate(mass, g, p, a, jx, jy, &l2.active, n, m, rhs, grav);
             }
-            let (p, a) = eval_point(&f2, l2.length, &l2.tip_psi, l2.offset, z, zd, jx, jy);
+            let (p, a) = eval_point(
+                &f2,
+                l2.length,
+                &l2.tip_psi,
+                &l2.tip_gram,
+                l2.offset,
+                z,
+                zd,
+                jx,
+                jy,
+            );
             vg += accumulate(self.payload, g, p, a, jx, jy, &l2.active, n, m, rhs, grav);
         }
         vg

@@ -102,6 +102,8 @@ impl FemMesh {
         }
         m[(n - 2, n - 2)] += tip.mass;
         m[(n - 1, n - 1)] += tip.inertia;
+        m[(n - 2, n - 1)] += tip.static_moment;
+        m[(n - 1, n - 2)] += tip.static_moment;
         (m, k)
     }
 }

@@ -7,7 +7,9 @@ pub mod modal;
 pub mod quad;
 
 pub use fem::FemMesh;
-pub use modal::{ClampedFree, TipBody, frequency_roots, tip_mass_frequency_equation};
+pub use modal::{
+    ClampedFree, TipBody, frequency_roots, frequency_roots_with_moment, tip_mass_frequency_equation,
+};
 
 /// The shape functions of one link.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +40,38 @@ impl Basis {
             Basis::Modal(m) => quad::composite_gauss4(length, 2 + 2 * m.n()),
             Basis::Fem(f) => quad::composite_gauss4(length, f.elements),
         }
+    }
+    /// G(x) = ∫₀ˣ ψ'ψ'ᵀ ds (row-major n×n): the axial foreshortening of the bent link at x is ½qᵀG(x)q.
+    /// 4-point Gauss rules on the pieces of [0, x] between the element nodes (FEM: exact) or 64
+    /// uniform segments of the link (modes: ~1e-14).
+    pub fn slope_gram(&self, length: f64, x: f64) -> Vec<f64> {
+        let n = self.n();
+        let segments = match self {
+            Basis::Modal(_) => 64,
+            Basis::Fem(f) => f.elements,
+        };
+        let h = length / segments as f64;
+        let mut g = vec![0.0; n * n];
+        let mut d = vec![0.0; n];
+        let mut a = 0.0;
+        for s in 1..=segments {
+            if a >= x {
+                break;
+            }
+            let b = (s as f64 * h).min(x);
+            for (xq, wq) in quad::composite_gauss4(b - a, 1) {
+                for (k, dk) in d.iter_mut().enumerate() {
+                    *dk = self.eval(k, a + xq)[1];
+                }
+                for r in 0..n {
+                    for c in 0..n {
+                        g[r * n + c] += wq * d[r] * d[c];
+                    }
+                }
+            }
+            a = b;
+        }
+        g
     }
     /// Names of the coordinates of link `j` (1-based): q{j}_{i} for modes, w{j}_{node}/s{j}_{node} for FEM.
     pub fn names(&self, j: usize) -> Vec<String> {
