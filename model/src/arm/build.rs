@@ -72,6 +72,8 @@ impl ArmModel {
                 points,
                 psi,
                 gram,
+                curvature: Vec::new(),
+                curvature_t: Vec::new(),
                 tip_psi,
                 tip_slope,
                 tip_gram,
@@ -115,7 +117,8 @@ impl ArmModel {
             add_rot(&rotor2, joints[1].actuator.rotor_inertia);
         }
 
-        // Stiffness and modal damping per link.
+        // Stiffness (quadratic and quartic) and modal damping per link.
+        let mut curvature = Vec::new();
         let mut k = vec![0.0; ndof * ndof];
         let mut d = vec![0.0; ndof * ndof];
         for (j, (l, link)) in links.iter().zip(&rig.links).enumerate() {
@@ -123,8 +126,16 @@ impl ArmModel {
             let n = l.basis.n();
             let mut kb = DMatrix::zeros(n, n);
             let mut mb = DMatrix::zeros(n, n);
+            let nn = n * n;
+            let mut c4 = vec![0.0; nn * nn];
             for (x, w) in l.basis.quadrature(b.length) {
                 let e: Vec<[f64; 4]> = (0..n).map(|r| l.basis.eval(r, x)).collect();
+                for ab in 0..nn {
+                    let kab = b.ei() * w * e[ab / n][2] * e[ab % n][2];
+                    for cd in 0..nn {
+                        c4[ab * nn + cd] += kab * e[cd / n][1] * e[cd % n][1];
+                    }
+                }
                 for r in 0..n {
                     for c in 0..n {
                         kb[(r, c)] += b.ei() * w * e[r][2] * e[c][2];
@@ -140,6 +151,13 @@ impl ArmModel {
                         + tips[j].inertia * l.tip_slope[r] * l.tip_slope[c];
                 }
             }
+            let mut c4t = vec![0.0; nn * nn];
+            for ab in 0..nn {
+                for cd in 0..nn {
+                    c4t[cd * nn + ab] = c4[ab * nn + cd];
+                }
+            }
+            curvature.push((c4, c4t));
             let (lam, v) = gen_sym_eig(&mb, &kb)?;
             let omega: Vec<f64> = lam.iter().map(|x| x.max(0.0).sqrt()).collect();
             // D = M V diag(2ζω) Vᵀ M (V M-orthonormal): modal damping ζ_i on the clamped link's modes.
@@ -156,6 +174,10 @@ impl ArmModel {
                 }
             }
             link_omega.push(omega);
+        }
+        for (l, (c4, c4t)) in links.iter_mut().zip(curvature) {
+            l.curvature = c4;
+            l.curvature_t = c4t;
         }
 
         let mut j_alpha = vec![e1.clone()];

@@ -596,7 +596,7 @@ impl ArmModel {
         vg
     }
 
-    /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − D ż and at each
+    /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − ∇E4 − D ż and at each
     /// joint b_u u − c θ̇ − τ_f(θ̇) + τ_dist.
     pub(crate) fn add_forces(
         &self,
@@ -625,6 +625,7 @@ impl ArmModel {
                 rhs[r] -= s;
             }
         }
+        self.add_curvature_force(z, rhs);
         for (j, jb) in self.joints.iter().enumerate() {
             let a = &jb.actuator;
             let mut t =
@@ -659,14 +660,14 @@ impl ArmModel {
         ok
     }
 
-    /// Total mechanical energy T + V_elastic + V_gravity = ½żᵀM(z)ż + ½qᵀKq + Σ m g p_y, J.
+    /// Total mechanical energy T + V_elastic + V_gravity = ½żᵀM(z)ż + ½qᵀKq + E4(q) + Σ m g p_y, J.
     pub fn energy(&self, ws: &mut Workspace, x: &[f64]) -> f64 {
         let (z, zd) = x.split_at(self.ndof);
         let vg = self.assemble(z, zd, ws);
         self.kinetic_elastic(ws, z, zd) + vg
     }
 
-    /// ½żᵀMż + ½qᵀKq from the lower triangle of an assembled `ws.m`.
+    /// ½żᵀMż + ½qᵀKq + E4(q) from the lower triangle of an assembled `ws.m`.
     pub(crate) fn kinetic_elastic(&self, ws: &Workspace, z: &[f64], zd: &[f64]) -> f64 {
         let n = self.ndof;
         let mut t = 0.0;
@@ -680,7 +681,7 @@ impl ArmModel {
                 ve += 0.5 * z[r] * self.k[r * n + c] * z[c];
             }
         }
-        t + ve
+        t + ve + self.curvature_energy(z)
     }
 
     /// One classical RK4 step of length h with u and the disturbance held constant.

@@ -24,6 +24,7 @@
 //! floating-frame form). `reference` keeps the point-by-point assembly for tests and benchmarks.
 
 mod build;
+mod curvature;
 mod dynamics;
 mod exponential;
 pub mod inertia;
@@ -59,6 +60,10 @@ pub struct LinkBody {
     pub tip_psi: Vec<f64>,
     pub tip_slope: Vec<f64>,
     pub tip_gram: Vec<f64>,
+    /// C4 = ∫EI ψ''_a ψ''_b ψ'_c ψ'_d (row-major n⁴, as an n²×n² matrix [ab][cd]) and its transpose
+    /// [cd][ab]: the quartic bending energy of `curvature`.
+    pub curvature: Vec<f64>,
+    pub curvature_t: Vec<f64>,
     /// Indices of z that move points of this link (for sparse accumulation).
     pub active: Vec<usize>,
 }

@@ -1,7 +1,8 @@
 //! Linearisation at an operating point (θ_b1, θ_b2, payload): the static equilibrium (deflection under
 //! gravity and the holding input u0) and the continuous state space of eq. 19.8,
 //! ẋ = A x + B u, y_m = C_m x, y_c = C_c x, x = [z; ż], with
-//! A = [0 I; −M⁻¹(K + ∂²V_g/∂z²)  −M⁻¹(D + C_joint)], B = [0; M⁻¹ B_u], all at the equilibrium.
+//! A = [0 I; −M⁻¹(K + ∂²(E4 + V_g)/∂z²)  −M⁻¹(D + C_joint)], B = [0; M⁻¹ B_u], all at the
+//! equilibrium (E4 the quartic bending energy of the sagged link, `arm::curvature`).
 //! (Convective terms are quadratic in ż and M⁻¹'s derivative multiplies the zero equilibrium force, so
 //! they drop out.) Coulomb friction and stiction are left out of the linear model: at rest their
 //! smoothed slope is an artifact of the smoothing, not a damping the controller can rely on.
@@ -38,7 +39,8 @@ pub struct LinearModel {
     pub y0: DVector<f64>,
     /// Index of each joint's pot in `measurements`.
     pub joint_angle_measurement: Vec<usize>,
-    /// Mass and stiffness (K + gravity Hessian) matrices at the equilibrium, ndof².
+    /// Mass and stiffness (K + Hessian of the quartic bending energy and of gravity) matrices at the
+    /// equilibrium, ndof².
     pub mass: DMatrix<f64>,
     pub stiffness: DMatrix<f64>,
 }
@@ -75,8 +77,8 @@ fn check_op(rig: &Rig, op: &OperatingPoint) -> Result<(), ModelError> {
 }
 
 impl ArmModel {
-    /// The static equilibrium with the joints held at `theta`: q solving K q + ∂V_g/∂q = 0 (Newton with
-    /// the analytic Hessian), and the holding input u0_j = (∂V_g/∂θ_j)/b_u,j. Returns (z0, u0).
+    /// The static equilibrium with the joints held at `theta`: q solving K q + ∂(E4 + V_g)/∂q = 0
+    /// (Newton with the analytic Hessian), and the holding input u0_j = (∂V_g/∂θ_j)/b_u,j. Returns (z0, u0).
     pub fn equilibrium(&self, theta: &[f64]) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         let n = self.ndof;
         let nj = self.n_joints();
@@ -87,6 +89,10 @@ impl ArmModel {
         for it in 0..60 {
             let g = self.gravity_gradient(&z);
             let h = self.gravity_hessian(&z);
+            // The quartic bending energy joins gravity (its gradient and Hessian vanish at q = 0).
+            let (g4, h4) = (self.curvature_gradient(&z), self.curvature_hessian(&z));
+            let g: Vec<f64> = g.iter().zip(&g4).map(|(a, b)| a + b).collect();
+            let h: Vec<f64> = h.iter().zip(&h4).map(|(a, b)| a + b).collect();
             let mut r = DVector::zeros(nq);
             let mut jac = DMatrix::zeros(nq, nq);
             for a in 0..nq {
@@ -146,7 +152,10 @@ pub fn linearize_arm(rig: &Rig, arm: &ArmModel, theta: &[f64]) -> Result<LinearM
     let (z0, u0) = arm.equilibrium(theta)?;
     let m = DMatrix::from_row_slice(n, n, &arm.mass_matrix(&z0));
     let h = arm.gravity_hessian(&z0);
-    let stiff = DMatrix::from_row_slice(n, n, &arm.k) + DMatrix::from_row_slice(n, n, &h);
+    let h4 = arm.curvature_hessian(&z0);
+    let stiff = DMatrix::from_row_slice(n, n, &arm.k)
+        + DMatrix::from_row_slice(n, n, &h)
+        + DMatrix::from_row_slice(n, n, &h4);
     let mut damp = DMatrix::from_row_slice(n, n, &arm.d);
     let mut bu = DMatrix::zeros(n, nj);
     for (j, jb) in arm.joints.iter().enumerate() {
