@@ -634,7 +634,36 @@ impl ArmModel {
                 t -= a.friction(zd[j], self.friction_smoothing);
             }
             rhs[j] += t;
+            if j == 1 {
+                // The elbow motor turns link 2 against its housing, whose angle is link 1's tip
+                // tangent θ_b1 + w' + w'³/6 (w' = w_1'(L_1)), not the θ_b1 + w' that θ_b2 is measured
+                // from: its torque acts on θ_b2 − w'³/6, i.e. along e_2 − ½w'² E ψ'(L_1).
+                let l1 = &self.links[0];
+                let n1 = l1.basis.n();
+                let slope = &l1.tip_slope[..n1];
+                let q = &z[l1.offset..l1.offset + n1];
+                let w1: f64 = slope.iter().zip(q).map(|(s, v)| s * v).sum();
+                let ht = 0.5 * w1 * w1 * t;
+                for (r, s) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(slope) {
+                    *r -= ht * s;
+                }
+            }
         }
+    }
+
+    /// w_1'(L_1), the slope at link 1's tip of a 2DOF arm (0 for 1DOF): the elbow torque's direction
+    /// e_2 − ½w'² E ψ'(L_1) (see `add_forces`).
+    pub fn elbow_tip_slope(&self, z: &[f64]) -> f64 {
+        if self.joints.len() < 2 {
+            return 0.0;
+        }
+        let l1 = &self.links[0];
+        let n1 = l1.basis.n();
+        l1.tip_slope
+            .iter()
+            .zip(&z[l1.offset..l1.offset + n1])
+            .map(|(s, v)| s * v)
+            .sum()
     }
 
     /// ẋ = f(x, u) with a constant joint torque disturbance `dist` (N·m, may be empty). Returns false if

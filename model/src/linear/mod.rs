@@ -103,6 +103,23 @@ impl ArmModel {
                 }
                 r[a] = s;
             }
+            // The elbow's holding torque τ_2 = ∂V/∂θ_b2 acts along e_2 − ½w'²Eψ'(L_1) (`add_forces`):
+            // + τ_2 ½w'² ψ' on link 1's q, differentiated exactly.
+            if nj == 2 {
+                let l1 = &self.links[0];
+                let w1 = self.elbow_tip_slope(&z);
+                let t2 = g[1];
+                for (a, sa) in l1.tip_slope.iter().enumerate() {
+                    let ra = l1.offset - nj + a;
+                    r[ra] += 0.5 * w1 * w1 * t2 * sa;
+                    for c in 0..nq {
+                        jac[(ra, c)] += 0.5 * w1 * w1 * sa * h[n + nj + c];
+                    }
+                    for (b, sb) in l1.tip_slope.iter().enumerate() {
+                        jac[(ra, l1.offset - nj + b)] += t2 * w1 * sa * sb;
+                    }
+                }
+            }
             if nq == 0 {
                 break;
             }
@@ -153,14 +170,31 @@ pub fn linearize_arm(rig: &Rig, arm: &ArmModel, theta: &[f64]) -> Result<LinearM
     let m = DMatrix::from_row_slice(n, n, &arm.mass_matrix(&z0));
     let h = arm.gravity_hessian(&z0);
     let h4 = arm.curvature_hessian(&z0);
-    let stiff = DMatrix::from_row_slice(n, n, &arm.k)
+    let mut stiff = DMatrix::from_row_slice(n, n, &arm.k)
         + DMatrix::from_row_slice(n, n, &h)
         + DMatrix::from_row_slice(n, n, &h4);
     let mut damp = DMatrix::from_row_slice(n, n, &arm.d);
     let mut bu = DMatrix::zeros(n, nj);
+    // Joint j's torque acts along g_j: e_1, and e_2 − ½w'²Eψ'(L_1) for the elbow (`add_forces`).
+    let w1 = arm.elbow_tip_slope(&z0);
     for (j, jb) in arm.joints.iter().enumerate() {
-        damp[(j, j)] += jb.actuator.damping;
-        bu[(j, j)] = jb.actuator.torque_gain;
+        let mut gj = DVector::zeros(n);
+        gj[j] = 1.0;
+        if j == 1 {
+            let l1 = &arm.links[0];
+            for (a, s) in l1.tip_slope.iter().enumerate() {
+                gj[l1.offset + a] = -0.5 * w1 * w1 * s;
+                // −∂(τ_2 g_2)/∂q at the holding torque τ_2 = b_u u0_2.
+                for (b, sb) in l1.tip_slope.iter().enumerate() {
+                    stiff[(l1.offset + a, l1.offset + b)] +=
+                        jb.actuator.torque_gain * u0[1] * w1 * s * sb;
+                }
+            }
+        }
+        for r in 0..n {
+            damp[(r, j)] += jb.actuator.damping * gj[r];
+            bu[(r, j)] = jb.actuator.torque_gain * gj[r];
+        }
     }
     let chol = m.clone().cholesky().ok_or_else(|| {
         ModelError::Numeric("mass matrix not positive definite at the equilibrium".into())
