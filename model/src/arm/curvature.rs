@@ -17,14 +17,8 @@ impl ArmModel {
         for l in &self.links {
             let n = l.basis.n();
             let q = &z[l.offset..l.offset + n];
-            let nn = n * n;
-            for (ab, row) in l.curvature[..nn * nn].chunks_exact(nn).enumerate() {
-                let qab = q[ab / n] * q[ab % n];
-                let mut t = 0.0;
-                for (cd, k) in row.iter().enumerate() {
-                    t += k * q[cd / n] * q[cd % n];
-                }
-                e += 0.5 * qab * t;
+            for (ab, row) in l.curvature[..n.pow(4)].chunks_exact(n * n).enumerate() {
+                e += 0.5 * q[ab / n] * q[ab % n] * quad_form(row, q);
             }
         }
         e
@@ -39,20 +33,17 @@ impl ArmModel {
             let nn = n * n;
             let q = &z[l.offset..l.offset + n];
             let r = &mut rhs[l.offset..l.offset + n];
-            for (ab, (row, col)) in l.curvature[..nn * nn]
+            let mut rows = l.curvature[..nn * nn]
                 .chunks_exact(nn)
-                .zip(l.curvature_t[..nn * nn].chunks_exact(nn))
-                .enumerate()
-            {
-                let (a, b) = (ab / n, ab % n);
-                let (mut t, mut tt) = (0.0, 0.0);
-                for cd in 0..nn {
-                    let qcd = q[cd / n] * q[cd % n];
-                    t += row[cd] * qcd;
-                    tt += col[cd] * qcd;
+                .zip(l.curvature_t[..nn * nn].chunks_exact(nn));
+            for ra in r.iter_mut() {
+                let mut f = 0.0;
+                for qb in q {
+                    // Row ab of C4 gives Z_ab, row ab of its transpose Z'_ab.
+                    let (row, col) = rows.next().expect("n² rows");
+                    f += (quad_form(row, q) + quad_form(col, q)) * qb;
                 }
-                // Row ab of C4 gives Z_ab; row ab of its transpose gives Z'_ab.
-                r[a] -= (t + tt) * q[b];
+                *ra -= f;
             }
         }
     }
@@ -96,4 +87,18 @@ impl ArmModel {
         }
         h
     }
+}
+
+/// Σ_cd m_cd q_c q_d of a row-major n×n `m`.
+#[inline(always)]
+fn quad_form(m: &[f64], q: &[f64]) -> f64 {
+    let mut t = 0.0;
+    for (row, qc) in m.chunks_exact(q.len()).zip(q) {
+        let mut v = 0.0;
+        for (x, qd) in row.iter().zip(q) {
+            v += x * qd;
+        }
+        t += v * qc;
+    }
+    t
 }

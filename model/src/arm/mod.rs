@@ -30,6 +30,7 @@ mod exponential;
 pub mod inertia;
 pub(crate) mod point;
 mod reference;
+mod shorten;
 
 pub use dynamics::Workspace;
 
