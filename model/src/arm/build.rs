@@ -73,7 +73,7 @@ impl ArmModel {
                 psi,
                 gram,
                 curvature: Vec::new(),
-                curvature_t: Vec::new(),
+                curvature_sym: Vec::new(),
                 tip_psi,
                 tip_slope,
                 tip_gram,
@@ -151,13 +151,13 @@ impl ArmModel {
                         + tips[j].inertia * l.tip_slope[r] * l.tip_slope[c];
                 }
             }
-            let mut c4t = vec![0.0; nn * nn];
+            let mut c4s = c4.clone();
             for ab in 0..nn {
                 for cd in 0..nn {
-                    c4t[cd * nn + ab] = c4[ab * nn + cd];
+                    c4s[cd * nn + ab] += c4[ab * nn + cd];
                 }
             }
-            curvature.push((c4, c4t));
+            curvature.push((c4, c4s));
             let (lam, v) = gen_sym_eig(&mb, &kb)?;
             let omega: Vec<f64> = lam.iter().map(|x| x.max(0.0).sqrt()).collect();
             // D = M V diag(2ζω) Vᵀ M (V M-orthonormal): modal damping ζ_i on the clamped link's modes.
@@ -175,9 +175,9 @@ impl ArmModel {
             }
             link_omega.push(omega);
         }
-        for (l, (c4, c4t)) in links.iter_mut().zip(curvature) {
+        for (l, (c4, c4s)) in links.iter_mut().zip(curvature) {
             l.curvature = c4;
-            l.curvature_t = c4t;
+            l.curvature_sym = c4s;
         }
 
         let mut j_alpha = vec![e1.clone()];

@@ -11,39 +11,29 @@
 use super::ArmModel;
 
 impl ArmModel {
-    /// E4 = ½∫EI w''² w'² summed over the links, J.
+    /// E4 = ½∫EI w''² w'² summed over the links, J: ¼ Σ_ab q_a q_b (S(q⊗q))_ab with S = C4 + C4ᵀ.
     pub fn curvature_energy(&self, z: &[f64]) -> f64 {
         let mut e = 0.0;
         for l in &self.links {
             let n = l.basis.n();
             let q = &z[l.offset..l.offset + n];
-            for (ab, row) in l.curvature[..n.pow(4)].chunks_exact(n * n).enumerate() {
-                e += 0.5 * q[ab / n] * q[ab % n] * quad_form(row, q);
+            for (ab, row) in l.curvature_sym[..n.pow(4)].chunks_exact(n * n).enumerate() {
+                e += 0.25 * q[ab / n] * q[ab % n] * quad_form(row, q);
             }
         }
         e
     }
 
     /// rhs −= ∇E4: with Z_ab = Σ_cd C4_abcd q_c q_d (= ∫EI w'² ψ''_aψ''_b) and
-    /// Z'_cd = Σ_ab C4_abcd q_a q_b (= ∫EI w''² ψ'_cψ'_d), ∇E4 = Z q + Z' q.
+    /// Z'_ab = Σ_cd C4_cdab q_c q_d (= ∫EI w''² ψ'_aψ'_b), ∇E4 = (Z + Z')q = (S(q⊗q)) q.
     #[inline]
     pub(crate) fn add_curvature_force(&self, z: &[f64], rhs: &mut [f64]) {
         for l in &self.links {
-            let n = l.basis.n();
-            let nn = n * n;
-            let q = &z[l.offset..l.offset + n];
-            let r = &mut rhs[l.offset..l.offset + n];
-            let mut rows = l.curvature[..nn * nn]
-                .chunks_exact(nn)
-                .zip(l.curvature_t[..nn * nn].chunks_exact(nn));
-            for ra in r.iter_mut() {
-                let mut f = 0.0;
-                for qb in q {
-                    // Row ab of C4 gives Z_ab, row ab of its transpose Z'_ab.
-                    let (row, col) = rows.next().expect("n² rows");
-                    f += (quad_form(row, q) + quad_form(col, q)) * qb;
-                }
-                *ra -= f;
+            // The shipped mode counts get copies with constant trip counts (the loops unroll).
+            match l.basis.n() {
+                2 => curvature_force::<2>(l, z, rhs),
+                3 => curvature_force::<3>(l, z, rhs),
+                _ => curvature_force::<0>(l, z, rhs),
             }
         }
     }
@@ -86,6 +76,24 @@ impl ArmModel {
             }
         }
         h
+    }
+}
+
+/// One link's share of [`ArmModel::add_curvature_force`]; `N` its number of shape functions when
+/// known at compile time (0: read it from the basis).
+#[inline(always)]
+fn curvature_force<const N: usize>(l: &super::LinkBody, z: &[f64], rhs: &mut [f64]) {
+    let n = if N == 0 { l.basis.n() } else { N };
+    let nn = n * n;
+    let q = &z[l.offset..l.offset + n];
+    let r = &mut rhs[l.offset..l.offset + n];
+    let mut rows = l.curvature_sym[..nn * nn].chunks_exact(nn);
+    for ra in r.iter_mut() {
+        let mut f = 0.0;
+        for qb in q {
+            f += quad_form(rows.next().expect("n² rows"), q) * qb;
+        }
+        *ra -= f;
     }
 }
 

@@ -61,10 +61,10 @@ pub struct LinkBody {
     pub tip_psi: Vec<f64>,
     pub tip_slope: Vec<f64>,
     pub tip_gram: Vec<f64>,
-    /// C4 = ∫EI ψ''_a ψ''_b ψ'_c ψ'_d (row-major n⁴, as an n²×n² matrix [ab][cd]) and its transpose
-    /// [cd][ab]: the quartic bending energy of `curvature`.
+    /// C4 = ∫EI ψ''_a ψ''_b ψ'_c ψ'_d (row-major n⁴, as an n²×n² matrix [ab][cd]) and S = C4 + C4ᵀ:
+    /// the quartic bending energy of `curvature`.
     pub curvature: Vec<f64>,
-    pub curvature_t: Vec<f64>,
+    pub curvature_sym: Vec<f64>,
     /// Indices of z that move points of this link (for sparse accumulation).
     pub active: Vec<usize>,
 }
