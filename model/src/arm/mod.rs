@@ -5,22 +5,25 @@
 //! inextensible link foreshortens): a point at arc length ξ along link j sits at
 //! p = O_j + R(α_j)[ξ − ½qᵀG(ξ)q, w_j(ξ)], w_j = ψ_jᵀ q_j, G(ξ) = ∫₀^ξ ψ'ψ'ᵀ ds, with
 //! O_1 = 0, α_1 = θ_b1, O_2 = tip of link 1, α_2 = θ_b1 + w_1'(L_1) + θ_b2 (θ_b2 is measured from the
-//! tangent at link 1's tip, where the elbow motor sits). The shortening is what makes an axial load
+//! tangent at link 1's tip to first order, where the elbow motor sits). The shortening is what makes an axial load
 //! (gravity along a hanging or upright link, the centrifugal force) stiffen or soften the bending.
 //!
 //! Each link's mass is lumped on fixed Gauss points (`beam::Basis::quadrature`), so
 //! T = ½ Σ m_g |ṗ_g|² + ½ Σ J_r α̇_r² = ½ żᵀ M(z) ż exactly for that discretised mass, and d'Alembert per
-//! point gives M(z) z̈ = −Σ m_g J_gᵀ (J̇_g ż + g e_y) − K q − D q̇ + Q_joint(u, θ̇), the convective term
+//! point gives M(z) z̈ = −Σ m_g J_gᵀ (J̇_g ż + g e_y) − K q − ∇E4 − D q̇ + Q_joint(u, θ̇), the convective term
 //! J̇_g ż = R(α)[−2α̇ẇ − α̇²u − q̇ᵀGq̇, 2α̇u̇ − α̇² w] + (that of O_j), u = ξ − ½qᵀGq, being analytic.
 //! Rigid bodies: hub 1 (+ reflected rotor 1) rotates with θ_b1; the elbow motor's mass sits at link 1's
 //! tip and its housing rotates with link 1's tip tangent β_1 = θ_b1 + w_1'(L_1); hub 2 rotates with α_2;
-//! rotor 2 spins at N_2θ̇_b2 relative to its housing, T = ½J_m2(β̇_1 + N_2θ̇_b2)². The payload is a point
+//! rotor 2 spins at N_2θ̇_b2 relative to its housing, T = ½J_m2(β̇_1 + N_2θ̇_b2)²; the elbow torque acts on
+//! the joint's own angle θ_b2 − w'³/6 (the housing turns with the exact tangent β_1 + w'³/6, w' =
+//! w_1'(L_1)), i.e. along e_2 − ½w'²Eψ'(L_1). The bending energy is ½qᵀKq plus the quartic E4 of the
+//! centre line's curvature (`curvature`). The payload is a point
 //! mass at the last link's tip, so M, the gravity force and the linearisation at a given z are affine in
 //! m_p (eq. 19.6); the equilibrium sag, and hence the linearisation at the equilibrium, is not.
-//! Elastic energy ½ qᵀ K q with K = ∫EI ψ''ψ''ᵀ; modal damping ζ_i of the clamped link's modes.
+//! K = ∫EI ψ''ψ''ᵀ; modal damping ζ_i of the clamped link's modes.
 //!
-//! The simulation does not visit the points: `inertia` sums them once (m_t, S_x, S, M_ψψ, …) and
-//! `dynamics` evaluates M(z), the convective and gravity terms in closed form from those sums (the
+//! The simulation does not visit the points: `inertia` sums them once (m_t, S_x, S, M_ψψ, G_m, T4, …)
+//! and `dynamics` (with `shorten`) evaluates M(z), the convective and gravity terms in closed form from those sums (the
 //! floating-frame form). `reference` keeps the point-by-point assembly for tests and benchmarks.
 
 mod build;

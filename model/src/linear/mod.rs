@@ -39,8 +39,8 @@ pub struct LinearModel {
     pub y0: DVector<f64>,
     /// Index of each joint's pot in `measurements`.
     pub joint_angle_measurement: Vec<usize>,
-    /// Mass and stiffness (K + Hessian of the quartic bending energy and of gravity) matrices at the
-    /// equilibrium, ndof².
+    /// Mass and stiffness (K + Hessian of the quartic bending energy and of gravity, + the elbow's
+    /// holding torque τ_2w'ψ'ψ'ᵀ on link 1) matrices at the equilibrium, ndof²; both symmetric.
     pub mass: DMatrix<f64>,
     pub stiffness: DMatrix<f64>,
 }
