@@ -144,11 +144,10 @@ fn vertical_2dof_frequencies_match_the_exact_chain_hanging_upright_and_horizonta
 }
 
 /// Held horizontal in the vertical plane the link carries no axial load: its first elastic mode is
-/// within 0.1 % of the same arm without gravity (it was −2.4 %). (The 2DOF arm is not held to this:
-/// at 0.25 kg the model moves by +0.10 % where the chain moves by −0.07 %; docs/model.md.)
+/// within 0.1 % of the same arm without gravity (it was −2.4 % for 1DOF and −3.3 % for 2DOF).
 #[test]
 fn holding_the_arm_horizontal_in_the_vertical_plane_leaves_its_first_mode() {
-    for name in ["rig1dof-vertical"] {
+    for name in ["rig1dof-vertical", "rig2dof-vertical"] {
         let rig = common::rig(name).with_modes(5);
         let nj = rig.n_joints();
         let theta = vec![0.0; nj];

@@ -92,6 +92,7 @@ impl ArmModel {
                 }
             }
         };
+        let mut rotor = None;
         let mut e1 = vec![0.0; ndof];
         e1[0] = 1.0;
         add_rot(
@@ -115,6 +116,13 @@ impl ArmModel {
             let gear = rig.joints[1].motor.gear_ratio;
             let rotor2: Vec<f64> = e2.iter().zip(&beta1).map(|(e, b)| e + b / gear).collect();
             add_rot(&rotor2, joints[1].actuator.rotor_inertia);
+            if joints[1].actuator.rotor_inertia > 0.0 {
+                rotor = Some(Rotor2 {
+                    reflected: joints[1].actuator.rotor_inertia,
+                    gear,
+                    r0: rotor2,
+                });
+            }
         }
 
         // Stiffness (quadratic and quartic) and modal damping per link.
@@ -204,6 +212,7 @@ impl ArmModel {
             friction: rig.fidelity.friction,
             friction_smoothing: rig.fidelity.friction_smoothing,
             link_omega,
+            rotor2: rotor,
             inertia,
         })
     }

@@ -363,6 +363,7 @@ impl ArmModel {
             *gr -= g * s * gq;
         }
         vg += g * (s2.mt * o[1] + s * (s2.sx - hg) + c * s2.sq);
+        self.add_rotor2(z, zd, m, rhs);
         vg
     }
 

@@ -33,6 +33,7 @@ mod exponential;
 pub mod inertia;
 pub(crate) mod point;
 mod reference;
+mod rotor;
 mod shorten;
 
 pub use dynamics::Workspace;
@@ -41,6 +42,7 @@ pub use dynamics::Workspace;
 /// [`ArmModel::rk4_step`] and [`ArmModel::exponential_step`] (false: M lost definiteness).
 pub type ArmStep = fn(&ArmModel, &mut Workspace, &mut [f64], &[f64], &[f64], f64) -> bool;
 pub use inertia::{FloatingFrame, LinkInertia};
+pub use rotor::Rotor2;
 
 use crate::actuator::Actuator;
 use crate::beam::Basis;
@@ -100,6 +102,8 @@ pub struct ArmModel {
     pub friction_smoothing: f64,
     /// Natural frequencies (rad/s) of each clamped link's basis with its reference tip body.
     pub link_omega: Vec<Vec<f64>>,
+    /// Rotor 2 of a 2DOF arm (None for 1DOF or without rotor inertia), see `rotor`.
+    pub rotor2: Option<Rotor2>,
     /// The links' inertia integrals (floating-frame form of M, convective and gravity terms), built from
     /// `links`, `m_rot` and the joint layout by [`ArmModel::new`].
     pub inertia: FloatingFrame,

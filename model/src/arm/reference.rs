@@ -154,6 +154,7 @@ impl ArmModel {
                 jy,
             );
             vg += accumulate(self.payload, g, p, a, jx, jy, &l2.active, n, m, rhs, grav);
+            self.add_rotor2(z, zd, m, rhs);
         }
         vg
     }
