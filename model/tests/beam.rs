@@ -207,3 +207,70 @@ fn fem_with_tip_mass_agrees_with_the_exact_tip_mass_modes() {
         );
     }
 }
+
+/// A tip body reaching beyond the tip (link 2 locked straight on link 1: issue 16): its static
+/// moment enters the frequency equation and the shapes. The modes satisfy the tip conditions
+/// EI φ'' = ω²(Sφ + Jφ') and EI φ''' = −ω²(mφ + Sφ'), are orthonormal (to ρaL/4) under the mass
+/// operator with the body's [[m, S], [S, J]], and agree with a fine FEM mesh carrying the same body.
+/// Without S the first frequency is 16 % high (`gravity_chain.rs` has the arm-level comparison).
+#[test]
+fn tip_body_with_static_moment_sets_frequencies_shapes_and_orthogonality() {
+    let (l, ei, rho_a) = (0.5, 11.2, 0.324);
+    let (m2, l2, mp) = (0.0365, 0.45, 0.1);
+    let tip = TipBody {
+        mass: 0.22 + m2 + mp,
+        static_moment: 0.5 * m2 * l2 + mp * l2,
+        inertia: 6e-5 + 4e-4 + m2 * l2 * l2 / 3.0 + mp * l2 * l2,
+    };
+    let modes = ClampedFree::from_params(l, ei, rho_a, tip, 4).unwrap();
+    for i in 0..4 {
+        let w2 = modes.omega[i].powi(2);
+        let t = modes.eval(i, l);
+        let scale = ei * (t[2].abs() + t[3].abs() * l);
+        let r1 = ei * t[2] - w2 * (tip.static_moment * t[0] + tip.inertia * t[1]);
+        let r2 = ei * t[3] + w2 * (tip.mass * t[0] + tip.static_moment * t[1]);
+        assert!(
+            r1.abs() < 1e-8 * scale && r2.abs() < 1e-8 * scale,
+            "mode {i}: tip residuals {r1:e} {r2:e} (scale {scale:e})"
+        );
+    }
+    let pts = model::beam::quad::composite_gauss4(l, 64);
+    for i in 0..4 {
+        for j in 0..4 {
+            let (ti, tj) = (modes.eval(i, l), modes.eval(j, l));
+            let mut m = tip.mass * ti[0] * tj[0]
+                + tip.static_moment * (ti[0] * tj[1] + ti[1] * tj[0])
+                + tip.inertia * ti[1] * tj[1];
+            for &(x, w) in &pts {
+                m += rho_a * w * modes.eval(i, x)[0] * modes.eval(j, x)[0];
+            }
+            let want = if i == j { 0.25 * rho_a * l } else { 0.0 };
+            assert!(
+                (m - want).abs() < 1e-9 * rho_a * l,
+                "modal mass ({i}, {j}) = {m}, want {want}"
+            );
+        }
+    }
+    let fem = FemMesh::new(l, 40).frequencies(ei, rho_a, tip).unwrap();
+    let exact = modes.hz();
+    for i in 0..3 {
+        assert!(
+            (fem[i] / exact[i] - 1.0).abs() < 1e-5,
+            "mode {i}: FEM {} Hz vs exact {} Hz",
+            fem[i],
+            exact[i]
+        );
+    }
+    let no_moment = ClampedFree::from_params(
+        l,
+        ei,
+        rho_a,
+        TipBody {
+            static_moment: 0.0,
+            ..tip
+        },
+        1,
+    )
+    .unwrap();
+    assert!(no_moment.hz()[0] > 1.1 * exact[0]);
+}
