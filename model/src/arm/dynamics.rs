@@ -5,6 +5,7 @@
 use super::ArmModel;
 use super::exponential::ExponentialBuffers;
 use super::point::{Frame, eval_point_inline};
+use super::shorten::ShortenBuffers;
 use crate::linalg::cholesky_solve_in_place;
 
 /// A derivative x, u, dist ↦ ẋ with the contract of [`ArmModel::deriv`].
@@ -32,6 +33,8 @@ pub struct Workspace {
     jb: [Vec<f64>; 2],
     /// ½m_t J_b0, v and ½m_t J_b1 + B_c of the rank-2 updates of link 2's M.
     wv: [Vec<f64>; 3],
+    /// The foreshortening sums of the current link.
+    fs: ShortenBuffers,
     /// M_c0 + m_p M_c1 for the payload `m_const_payload` it was last formed at (NaN: never).
     m_const: Vec<f64>,
     m_const_payload: f64,
@@ -68,6 +71,7 @@ impl Workspace {
             bc: vec![0.0; n],
             jb: [vec![0.0; n], vec![0.0; n]],
             wv: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            fs: ShortenBuffers::new(arm.links.iter().map(|l| l.basis.n()).max().unwrap_or(0)),
             m_const: vec![0.0; n * n],
             m_const_payload: f64::NAN,
             stage: [vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]],
@@ -183,6 +187,7 @@ impl ArmModel {
             bc,
             jb,
             wv,
+            fs,
             m_const,
             m_const_payload,
             ..
@@ -206,18 +211,34 @@ impl ArmModel {
         let s1 = self.link_sums::<Q>(0, tip1, z, zd, mq, bc);
         let (s, c) = z[0].sin_cos();
         let ad = zd[0];
-        m[0] += s1.qmq;
-        rhs[..n].fill(0.0);
-        rhs[0] -= 2.0 * ad * s1.qmqd;
+        let f1s = self.shorten_sums::<Q>(0, tip1, ad, z, zd, fs);
         let n1 = if Q == 0 { l1.basis.n() } else { Q };
-        for (r, mk) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(&mq[..n1]) {
-            *r += ad * ad * mk;
+        let o1 = l1.offset;
+        m[0] += s1.qmq + f1s.daa;
+        for a in 0..n1 {
+            let row = &mut m[(o1 + a) * n..(o1 + a + 1) * n];
+            row[0] += fs.mcross[a];
+            for (b, mb) in row[o1..=o1 + a].iter_mut().enumerate() {
+                *mb += fs.p[a * n1 + b];
+            }
+        }
+        rhs[..n].fill(0.0);
+        rhs[0] -= 2.0 * ad * s1.qmqd + f1s.kappa;
+        for ((r, mk), e) in rhs[o1..o1 + n1]
+            .iter_mut()
+            .zip(&mq[..n1])
+            .zip(&fs.evec[..n1])
+        {
+            *r += ad * ad * mk - e;
         }
         for (gr, b) in grav[..n].iter_mut().zip(&bc[..n]) {
             *gr = g * c * b;
         }
-        grav[0] -= g * s * s1.sq;
-        let mut vg = g * (s * s1.sx + c * s1.sq);
+        grav[0] -= g * (s * s1.sq + 0.5 * c * f1s.qgq);
+        for (gr, gq) in grav[o1..o1 + n1].iter_mut().zip(&fs.gq[..n1]) {
+            *gr -= g * s * gq;
+        }
+        let mut vg = g * (s * (s1.sx - 0.5 * f1s.qgq) + c * s1.sq);
         if last == 0 {
             return vg;
         }
@@ -235,10 +256,12 @@ impl ArmModel {
         let (o, ao) = {
             let [a, b] = jo2;
             let psi = &l1.tip_psi[..n1];
+            let gram = &l1.tip_gram[..n1 * n1];
             eval_point_inline(
                 &f1,
                 l1.length,
                 psi,
+                gram,
                 l1.offset,
                 z,
                 zd,
@@ -254,6 +277,9 @@ impl ArmModel {
             ad += j * qd;
         }
         let s2 = self.link_sums::<Q>(1, p, z, zd, mq, bc);
+        let f2s = self.shorten_sums::<Q>(1, p, ad, z, zd, fs);
+        let n2 = if Q == 0 { l2.basis.n() } else { Q };
+        let o2 = l2.offset;
         let (s, c) = alpha.sin_cos();
         let (jox, joy) = (&jo2[0][..n], &jo2[1][..n]);
         let [jb0, jb1] = jb;
@@ -266,17 +292,23 @@ impl ArmModel {
             &mut w1[..n],
             &bc[..n],
         );
-        // M += m_t(J_b0J_b0ᵀ + J_b1J_b1ᵀ) − (S·q) sym(J_b0J_αᵀ) + sym(J_b1B_cᵀ) + qᵀM_ψψq J_αJ_αᵀ
-        //    = sym(J_b0 w0ᵀ) + sym(J_α vᵀ) + sym(J_b1 w1ᵀ) with w0 = ½m_t J_b0,
-        // v = ½qᵀM_ψψq J_α − (S·q) J_b0, w1 = ½m_t J_b1 + B_c (J_OᵀJ_O = J_bᵀJ_b as R is a rotation).
+        // M += m_t(J_b0J_b0ᵀ + J_b1J_b1ᵀ) + sym(J_b0 ΣB_xᵀ) + sym(J_b1 ΣB_yᵀ) + Σm BᵀB
+        //    = sym(J_b0 w0ᵀ) + sym(J_α vᵀ) + sym(J_b1 w1ᵀ) + E P Eᵀ with w0 = ½m_t J_b0 − E G_m q,
+        // v = ½(qᵀM_ψψq − qᵀG_x q + ¼qᵀPq) J_α − (S·q) J_b0 + E(mcross),
+        // w1 = ½m_t J_b1 + B_c − ½qᵀG_m q J_α (J_OᵀJ_O = J_bᵀJ_b as R is a rotation).
         let hm = 0.5 * s2.mt;
-        let hq = 0.5 * s2.qmq;
+        let hq = 0.5 * (s2.qmq + f2s.daa);
+        let hg = 0.5 * f2s.qgq;
         for r in 0..n {
             jb0[r] = c * jox[r] + s * joy[r];
             jb1[r] = -s * jox[r] + c * joy[r];
             w0[r] = hm * jb0[r];
             v[r] = hq * ja[r] - s2.sq * jb0[r];
-            w1[r] = hm * jb1[r] + bc[r];
+            w1[r] = hm * jb1[r] + bc[r] - hg * ja[r];
+        }
+        for a in 0..n2 {
+            w0[o2 + a] -= fs.gq[a];
+            v[o2 + a] += fs.mcross[a];
         }
         for (r, row) in m[..n * n].chunks_exact_mut(n).enumerate() {
             let (b0r, b1r, jar) = (jb0[r], jb1[r], ja[r]);
@@ -297,12 +329,18 @@ impl ArmModel {
                     b0r * w0[c] + w0r * b0[c] + jar * v[c] + vr * ja[c] + b1r * w1[c] + w1r * b1[c];
             }
         }
+        for a in 0..n2 {
+            let row = &mut m[(o2 + a) * n + o2..(o2 + a) * n + o2 + a + 1];
+            for (b, mb) in row.iter_mut().enumerate() {
+                *mb += fs.p[a * n2 + b];
+            }
+        }
         // Σ m Jᵀ a_p with Σmv and a_O in the link frame.
-        let mv0 = -2.0 * ad * s2.sqd - ad * ad * s2.sx;
-        let mv1 = -ad * ad * s2.sq;
+        let mv0 = -2.0 * ad * s2.sqd - ad * ad * (s2.sx - hg) - f2s.qdgqd;
+        let mv1 = -2.0 * ad * f2s.qgqd - ad * ad * s2.sq;
         let ab0 = c * ao[0] + s * ao[1];
         let ab1 = -s * ao[0] + c * ao[1];
-        let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd;
+        let ka = -s2.sq * ab0 + 2.0 * ad * s2.qmqd - hg * ab1 + f2s.kappa;
         let (ao0, ao1) = (s2.mt * ao[0], s2.mt * ao[1]);
         let (gm, gs, gc) = (g * s2.mt, g * s * s2.sq, g * c);
         let (rhs_n, grav_n) = (&mut rhs[..n], &mut grav[..n]);
@@ -313,17 +351,23 @@ impl ArmModel {
                 + jb1[r] * mv1
                 + ka * ja[r]
                 + ab1 * bc[r];
-            grav_n[r] += gm * joy[r] - gs * ja[r] + gc * bc[r];
+            grav_n[r] += gm * joy[r] - (gs + gc * hg) * ja[r] + gc * bc[r];
         }
-        let n2 = if Q == 0 { l2.basis.n() } else { Q };
-        for (r, mk) in rhs[l2.offset..l2.offset + n2].iter_mut().zip(&mq[..n2]) {
-            *r += ad * ad * mk;
+        for (((r, gr), mk), (gq, e)) in rhs[o2..o2 + n2]
+            .iter_mut()
+            .zip(&mut grav[o2..o2 + n2])
+            .zip(&mq[..n2])
+            .zip(fs.gq[..n2].iter().zip(&fs.evec[..n2]))
+        {
+            *r += ad * ad * mk + ab0 * gq - e;
+            *gr -= g * s * gq;
         }
-        vg += g * (s2.mt * o[1] + s * s2.sx + c * s2.sq);
+        vg += g * (s2.mt * o[1] + s * (s2.sx - hg) + c * s2.sq);
+        self.add_rotor2(z, zd, m, rhs);
         vg
     }
 
-    /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − D ż and at each
+    /// Generalised forces that are not inertial or gravitational, added to `rhs`: −K z − ∇E4 − D ż and at each
     /// joint b_u u − c θ̇ (within the drive's limits, `actuator`) − τ_f(θ̇) + τ_dist.
     pub(crate) fn add_forces(
         &self,
@@ -352,6 +396,7 @@ impl ArmModel {
                 rhs[r] -= s;
             }
         }
+        self.add_curvature_force(z, rhs);
         for (j, jb) in self.joints.iter().enumerate() {
             let a = &jb.actuator;
             let mut t = a.drive_torque(u[j], zd[j]) + dist.get(j).copied().unwrap_or(0.0);
@@ -359,7 +404,36 @@ impl ArmModel {
                 t -= a.friction(zd[j], self.friction_smoothing);
             }
             rhs[j] += t;
+            if j == 1 {
+                // The elbow motor turns link 2 against its housing, whose angle is link 1's tip
+                // tangent θ_b1 + w' + w'³/6 (w' = w_1'(L_1)), not the θ_b1 + w' that θ_b2 is measured
+                // from: its torque acts on θ_b2 − w'³/6, i.e. along e_2 − ½w'² E ψ'(L_1).
+                let l1 = &self.links[0];
+                let n1 = l1.basis.n();
+                let slope = &l1.tip_slope[..n1];
+                let q = &z[l1.offset..l1.offset + n1];
+                let w1: f64 = slope.iter().zip(q).map(|(s, v)| s * v).sum();
+                let ht = 0.5 * w1 * w1 * t;
+                for (r, s) in rhs[l1.offset..l1.offset + n1].iter_mut().zip(slope) {
+                    *r -= ht * s;
+                }
+            }
         }
+    }
+
+    /// w_1'(L_1), the slope at link 1's tip of a 2DOF arm (0 for 1DOF): the elbow torque's direction
+    /// e_2 − ½w'² E ψ'(L_1) (see `add_forces`).
+    pub fn elbow_tip_slope(&self, z: &[f64]) -> f64 {
+        if self.joints.len() < 2 {
+            return 0.0;
+        }
+        let l1 = &self.links[0];
+        let n1 = l1.basis.n();
+        l1.tip_slope
+            .iter()
+            .zip(&z[l1.offset..l1.offset + n1])
+            .map(|(s, v)| s * v)
+            .sum()
     }
 
     /// ẋ = f(x, u) with a constant joint torque disturbance `dist` (N·m, may be empty). Returns false if
@@ -385,14 +459,14 @@ impl ArmModel {
         ok
     }
 
-    /// Total mechanical energy T + V_elastic + V_gravity = ½żᵀM(z)ż + ½qᵀKq + Σ m g p_y, J.
+    /// Total mechanical energy T + V_elastic + V_gravity = ½żᵀM(z)ż + ½qᵀKq + E4(q) + Σ m g p_y, J.
     pub fn energy(&self, ws: &mut Workspace, x: &[f64]) -> f64 {
         let (z, zd) = x.split_at(self.ndof);
         let vg = self.assemble(z, zd, ws);
         self.kinetic_elastic(ws, z, zd) + vg
     }
 
-    /// ½żᵀMż + ½qᵀKq from the lower triangle of an assembled `ws.m`.
+    /// ½żᵀMż + ½qᵀKq + E4(q) from the lower triangle of an assembled `ws.m`.
     pub(crate) fn kinetic_elastic(&self, ws: &Workspace, z: &[f64], zd: &[f64]) -> f64 {
         let n = self.ndof;
         let mut t = 0.0;
@@ -406,7 +480,7 @@ impl ArmModel {
                 ve += 0.5 * z[r] * self.k[r * n + c] * z[c];
             }
         }
-        t + ve
+        t + ve + self.curvature_energy(z)
     }
 
     /// One classical RK4 step of length h with u and the disturbance held constant.
