@@ -252,15 +252,18 @@ fn vertical_rigs_report_holding_currents_and_gauges_at_rest() {
         );
         assert!(warnings.iter().any(|w| w.starts_with("sg1_1: reads")));
     }
+    // The text says what the JSON says.
+    let reading = m["static_load"]["gauges"][0]["reading"].as_f64().unwrap();
+    let current = l["static_load"]["joints"][0]["current"].as_f64().unwrap();
     let text = String::from_utf8(design(&["modes", &r, "--payload", "0.25"]).stdout).unwrap();
     assert!(text.contains("holding at rest"), "{text}");
     assert!(
-        text.contains("warning: sg1_1: reads -760 µstrain at rest"),
+        text.contains(&format!("warning: sg1_1: reads {reading:.0} µstrain at rest")),
         "{text}"
     );
     let text = String::from_utf8(design(&["linearize", &r, "--payload", "0.25"]).stdout).unwrap();
     assert!(
-        text.contains("warning: joint 1: holding current 3.38 A"),
+        text.contains(&format!("warning: joint 1: holding current {current:.2} A")),
         "{text}"
     );
     // A horizontal rig holds nothing: no section, null in JSON.
