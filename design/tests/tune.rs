@@ -78,7 +78,7 @@ fn bad_start() -> &'static Tuned {
 }
 
 #[test]
-fn a_deliberately_bad_start_is_improved_strictly_by_raising_q_p() {
+fn a_deliberately_bad_start_is_improved_strictly_by_raising_a_tracking_weight() {
     let t = bad_start();
     let (start, best) = (t.start(), t.best());
     assert!(start.judgement.complete(), "{:?}", start.judgement.verdict);
@@ -103,13 +103,20 @@ fn a_deliberately_bad_start_is_improved_strictly_by_raising_q_p() {
         v.best.score,
         v.start.score
     );
-    // The remedy is the physical one: more weight on the tip error.
-    assert_eq!(t.space.params[0].name(), "q_p");
+    // The remedy is the physical one: more weight on the tracking error, the tip error's own
+    // (q_p) or its integral's (q_i). Under the static law the integral's is the stronger lever:
+    // raising q_p alone takes the score from 33.31 to 33.08 only, and the best raises q_i 1000×
+    // with q_p at 40 or at 0.4 within 0.1 % of each other's score (a near tie that the physics of
+    // issue 16 tipped toward keeping q_p).
+    let raised = |name: &str| {
+        let k = t.space.params.iter().position(|p| p.name() == name).unwrap();
+        best.values[k] / start.values[k]
+    };
     assert!(
-        best.values[0] >= 10.0 * start.values[0],
-        "q_p {} from {}",
-        best.values[0],
-        start.values[0]
+        raised("q_p").max(raised("q_i")) >= 10.0,
+        "q_p ×{}, q_i ×{}",
+        raised("q_p"),
+        raised("q_i")
     );
     // The best's score is its worst scenario's violation plus the effort term: no scenario is
     // hidden from it.
