@@ -258,7 +258,9 @@ fn vertical_rigs_report_holding_currents_and_gauges_at_rest() {
     let text = String::from_utf8(design(&["modes", &r, "--payload", "0.25"]).stdout).unwrap();
     assert!(text.contains("holding at rest"), "{text}");
     assert!(
-        text.contains(&format!("warning: sg1_1: reads {reading:.0} µstrain at rest")),
+        text.contains(&format!(
+            "warning: sg1_1: reads {reading:.0} µstrain at rest"
+        )),
         "{text}"
     );
     let text = String::from_utf8(design(&["linearize", &r, "--payload", "0.25"]).stdout).unwrap();

@@ -109,7 +109,12 @@ fn a_deliberately_bad_start_is_improved_strictly_by_raising_a_tracking_weight() 
     // with q_p at 40 or at 0.4 within 0.1 % of each other's score (a near tie that the physics of
     // issue 16 tipped toward keeping q_p).
     let raised = |name: &str| {
-        let k = t.space.params.iter().position(|p| p.name() == name).unwrap();
+        let k = t
+            .space
+            .params
+            .iter()
+            .position(|p| p.name() == name)
+            .unwrap();
         best.values[k] / start.values[k]
     };
     assert!(

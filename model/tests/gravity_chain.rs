@@ -23,6 +23,12 @@ use model::linalg::gen_sym_eig;
 use model::linear::{OperatingPoint, linearize, linearize_arm};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
+/// The shipped rig `name` with the second-order kinematics of the bent link (the physics under test;
+/// `rig2dof-vertical.toml` ships the first-order ones until its payload estimator knows θ_b1).
+fn rig_of(name: &str) -> Rig {
+    common::rig(name).with_kinematics(model::config::Kinematics::SecondOrder)
+}
+
 /// Signed natural frequencies (Hz) of the flexarm linearisation: joints free, undamped.
 fn model_hz(rig: &Rig, theta: &[f64], payload: f64) -> Vec<f64> {
     let lin = linearize(
@@ -66,7 +72,7 @@ struct Row {
 /// The first two elastic frequencies (after the nj joint modes) of the rig's vertical mounting
 /// hanging, upright and horizontal at payload 0, nominal and maximum; the model within 0.5 %.
 fn compare(name: &str) -> Vec<Row> {
-    let rig = common::rig(name).with_modes(5);
+    let rig = rig_of(name).with_modes(5);
     let nj = rig.n_joints();
     let poses: [(&str, f64); 3] = [
         ("hanging", -FRAC_PI_2),
@@ -148,7 +154,7 @@ fn vertical_2dof_frequencies_match_the_exact_chain_hanging_upright_and_horizonta
 #[test]
 fn holding_the_arm_horizontal_in_the_vertical_plane_leaves_its_first_mode() {
     for name in ["rig1dof-vertical", "rig2dof-vertical"] {
-        let rig = common::rig(name).with_modes(5);
+        let rig = rig_of(name).with_modes(5);
         let nj = rig.n_joints();
         let theta = vec![0.0; nj];
         for payload in [0.0, rig.payload, rig.payload_max] {
@@ -179,7 +185,7 @@ fn holding_the_arm_horizontal_in_the_vertical_plane_leaves_its_first_mode() {
 #[test]
 fn tacho_pole_of_the_vertical_1dof_rig_held_horizontal_stays_put() {
     let pole = |name: &str| {
-        let rig = common::rig(name);
+        let rig = rig_of(name);
         let lin = linearize(
             &rig,
             &OperatingPoint {
@@ -208,7 +214,7 @@ fn tacho_pole_of_the_vertical_1dof_rig_held_horizontal_stays_put() {
 /// as one rigid piece with the payload: within 1 % (they were 16–44 % high without the static moment).
 #[test]
 fn locked_link_modes_of_link_1_match_a_clamped_chain_carrying_link_2() {
-    let rig = common::rig("rig2dof-vertical").with_modes(3);
+    let rig = rig_of("rig2dof-vertical").with_modes(3);
     for payload in [0.0, rig.payload, rig.payload_max] {
         let report = model::modes::mode_report(&rig, &[0.0, 0.0], payload, 20).unwrap();
         let link1 = &report.links[0];
@@ -242,7 +248,7 @@ fn locked_link_modes_of_link_1_match_a_clamped_chain_carrying_link_2() {
 #[test]
 fn chain_converges_and_its_extrapolation_is_settled() {
     for name in ["rig1dof-vertical", "rig2dof-vertical"] {
-        let rig = common::rig(name);
+        let rig = rig_of(name);
         let nj = rig.n_joints();
         let mut theta = vec![-FRAC_PI_2];
         theta.resize(nj, 0.0);
@@ -275,4 +281,31 @@ fn chain_converges_and_its_extrapolation_is_settled() {
             );
         }
     }
+}
+
+/// The `kinematics = "first-order"` switch gives back the seed's assumed modes, with the issue's
+/// wrong-way shift: hanging, the 1DOF link's first mode below the exact model's by more than 2 %
+/// (7.379 against 7.543 Hz at 0.1 kg), where the second-order kinematics are within 0.5 %.
+#[test]
+fn first_order_kinematics_move_the_hanging_mode_the_wrong_way() {
+    let rig = rig_of("rig1dof-vertical").with_modes(5);
+    let theta = [-FRAC_PI_2];
+    let c = chain_converged(&rig, &theta, rig.payload, 3);
+    let second = model_hz(&rig, &theta, rig.payload);
+    let first = model_hz(
+        &rig.with_kinematics(model::config::Kinematics::FirstOrder),
+        &theta,
+        rig.payload,
+    );
+    println!(
+        "hanging, f1: chain {} Hz, second-order {}, first-order {}",
+        c[1], second[1], first[1]
+    );
+    assert!(
+        (second[1] / c[1] - 1.0).abs() < 5e-3,
+        "{} vs {}",
+        second[1],
+        c[1]
+    );
+    assert!(first[1] / c[1] - 1.0 < -0.02, "{} vs {}", first[1], c[1]);
 }

@@ -6,6 +6,12 @@ use model::config::{GRAVITY, Rig};
 use model::holding::static_load;
 use model::{OperatingPoint, linearize};
 
+/// The shipped rig `name` with the second-order kinematics of the bent link (the physics under test;
+/// `rig2dof-vertical.toml` ships the first-order ones until its payload estimator knows θ_b1).
+fn rig_of(name: &str) -> Rig {
+    common::rig(name).with_kinematics(model::config::Kinematics::SecondOrder)
+}
+
 /// Gravity torques about the joints of the rigid arm held horizontal, N·m: each mass times its
 /// horizontal distance from the joint (link masses at their midpoints).
 fn rigid_torques(rig: &Rig, payload: f64) -> Vec<f64> {
@@ -116,7 +122,7 @@ fn holding_currents_of_the_vertical_rigs_match_the_rigid_arm_by_hand() {
         ("rig1dof-vertical", [1e-4, 0.0]),
         ("rig2dof-vertical", [2e-2, 2e-2]),
     ] {
-        let rig = common::rig(name);
+        let rig = rig_of(name);
         for payload in [rig.payload, rig.payload_max] {
             let s = load(&rig, payload);
             let mut hand = rigid_torques(&rig, payload);
@@ -163,7 +169,7 @@ fn gauges_at_rest_read_the_cantilever_bending_strain() {
         ("rig2dof-vertical", [0.015, 0.01]),
     ] {
         for (modes, tol) in [(2, tols[0]), (5, tols[1])] {
-            let rig = common::rig(name).with_modes(modes);
+            let rig = rig_of(name).with_modes(modes);
             for payload in [rig.payload, rig.payload_max] {
                 let s = load(&rig, payload);
                 let mut g = s.gauges.iter();

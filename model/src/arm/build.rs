@@ -3,7 +3,7 @@
 use super::*;
 use crate::ModelError;
 use crate::beam::{ClampedFree, FemMesh};
-use crate::config::{BeamModel, Rig};
+use crate::config::{BeamModel, Kinematics, Rig};
 use crate::linalg::gen_sym_eig;
 use nalgebra::DMatrix;
 
@@ -13,6 +13,7 @@ impl ArmModel {
     /// arm the elbow motor, hub 2 and link 2 locked straight with the payload (mass at the tip, inertia
     /// about it). The payload can then change (`payload` field) without changing the basis.
     pub fn new(rig: &Rig) -> Result<ArmModel, ModelError> {
+        let second_order = rig.fidelity.kinematics == Kinematics::SecondOrder;
         let nj = rig.n_joints();
         let joints: Vec<JointBody> = rig
             .joints
@@ -51,11 +52,19 @@ impl ArmModel {
                     psi.push(basis.eval(k, x)[0]);
                 }
             }
+            // First-order kinematics: no shortening, G = 0 (every term it enters vanishes).
+            let gram_at = |x: f64| -> Vec<f64> {
+                if second_order {
+                    basis.slope_gram(b.length, x)
+                } else {
+                    vec![0.0; n * n]
+                }
+            };
             let mut gram = Vec::with_capacity(points.len() * n * n);
             for &(x, _) in &points {
-                gram.extend(basis.slope_gram(b.length, x));
+                gram.extend(gram_at(x));
             }
-            let tip_gram = basis.slope_gram(b.length, b.length);
+            let tip_gram = gram_at(b.length);
             let tip_psi: Vec<f64> = (0..n).map(|k| basis.eval(k, b.length)[0]).collect();
             let tip_slope: Vec<f64> = (0..n).map(|k| basis.eval(k, b.length)[1]).collect();
             // Link 1's points move with θ_b1 and q_1; link 2's with everything (θ_b1, θ_b2, q_1, q_2).
@@ -184,8 +193,13 @@ impl ArmModel {
             link_omega.push(omega);
         }
         for (l, (c4, c4s)) in links.iter_mut().zip(curvature) {
-            l.curvature = c4;
-            l.curvature_sym = c4s;
+            if second_order {
+                l.curvature = c4;
+                l.curvature_sym = c4s;
+            } else {
+                l.curvature = vec![0.0; c4.len()];
+                l.curvature_sym = vec![0.0; c4s.len()];
+            }
         }
 
         let mut j_alpha = vec![e1.clone()];
@@ -212,6 +226,7 @@ impl ArmModel {
             friction: rig.fidelity.friction,
             friction_smoothing: rig.fidelity.friction_smoothing,
             link_omega,
+            second_order,
             rotor2: rotor,
             inertia,
         })

@@ -404,7 +404,7 @@ impl ArmModel {
                 t -= a.friction(zd[j], self.friction_smoothing);
             }
             rhs[j] += t;
-            if j == 1 {
+            if j == 1 && self.second_order {
                 // The elbow motor turns link 2 against its housing, whose angle is link 1's tip
                 // tangent θ_b1 + w' + w'³/6 (w' = w_1'(L_1)), not the θ_b1 + w' that θ_b2 is measured
                 // from: its torque acts on θ_b2 − w'³/6, i.e. along e_2 − ½w'² E ψ'(L_1).
@@ -424,7 +424,7 @@ impl ArmModel {
     /// w_1'(L_1), the slope at link 1's tip of a 2DOF arm (0 for 1DOF): the elbow torque's direction
     /// e_2 − ½w'² E ψ'(L_1) (see `add_forces`).
     pub fn elbow_tip_slope(&self, z: &[f64]) -> f64 {
-        if self.joints.len() < 2 {
+        if self.joints.len() < 2 || !self.second_order {
             return 0.0;
         }
         let l1 = &self.links[0];

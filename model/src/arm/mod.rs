@@ -102,6 +102,9 @@ pub struct ArmModel {
     pub friction_smoothing: f64,
     /// Natural frequencies (rad/s) of each clamped link's basis with its reference tip body.
     pub link_omega: Vec<Vec<f64>>,
+    /// Second-order kinematics of the bent link (foreshortening, quartic bending energy, the elbow
+    /// torque's direction), or the seed's first-order ones (those terms zero).
+    pub second_order: bool,
     /// Rotor 2 of a 2DOF arm (None for 1DOF or without rotor inertia), see `rotor`.
     pub rotor2: Option<Rotor2>,
     /// The links' inertia integrals (floating-frame form of M, convective and gravity terms), built from

@@ -47,6 +47,19 @@ pub enum ActuatorOrder {
     First,
 }
 
+/// The kinematics of the bent link (docs/model.md, "Arm dynamics").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kinematics {
+    /// The link does not stretch: a point at arc length ξ sits at ξ − ½qᵀG(ξ)q along the link
+    /// (axial foreshortening), with the quartic bending energy and the elbow torque's direction
+    /// that follow. Gravity and rotation stiffen or soften the links as they should.
+    SecondOrder,
+    /// The seed's assumed-modes kinematics: a point sits at ξ along the link whatever its
+    /// deflection (no foreshortening). Wrong under gravity (issue 16); kept for the seed's
+    /// equations and for a rig whose payload estimator was designed on it.
+    FirstOrder,
+}
+
 /// The tuneable granularity of the model, as the lab's block library had it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fidelity {
@@ -58,6 +71,7 @@ pub struct Fidelity {
     pub friction: bool,
     /// Smoothing velocity v_s of the Coulomb sign, rad/s at the joint: sign(v) ≈ tanh(v/v_s).
     pub friction_smoothing: f64,
+    pub kinematics: Kinematics,
 }
 
 /// One joint: hub, motor with tacho loop and gear, its pot and tacho, the DAC that drives it.
@@ -116,6 +130,12 @@ impl Rig {
     pub fn with_modes(&self, n: usize) -> Rig {
         let mut r = self.clone();
         r.fidelity.modes_per_link = n.clamp(1, 5);
+        r
+    }
+    /// The same rig with other kinematics of the bent link.
+    pub fn with_kinematics(&self, k: Kinematics) -> Rig {
+        let mut r = self.clone();
+        r.fidelity.kinematics = k;
         r
     }
     /// The same rig with Coulomb friction and stiction on or off.

@@ -30,6 +30,8 @@ pub struct RawFidelity {
     pub friction: bool,
     /// Velocity (rad/s at the joint) over which the Coulomb sign is smoothed by tanh(v/v_s).
     pub friction_smoothing: Option<f64>,
+    /// "second-order" (default) or "first-order": see `config::Kinematics`.
+    pub kinematics: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

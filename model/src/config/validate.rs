@@ -219,7 +219,20 @@ fn fidelity(r: &RawFidelity, f: &Path) -> Result<Fidelity, ModelError> {
     };
     let vs = r.friction_smoothing.unwrap_or(0.02);
     positive(f, "fidelity.friction_smoothing", vs)?;
+    let kinematics = match r.kinematics.as_deref().unwrap_or("second-order") {
+        "second-order" => Kinematics::SecondOrder,
+        "first-order" => Kinematics::FirstOrder,
+        other => {
+            return Err(ModelError::field(
+                f,
+                "fidelity.kinematics",
+                format!("\"{other}\""),
+                "\"second-order\" (foreshortening) or \"first-order\" (the seed's assumed modes)",
+            ));
+        }
+    };
     Ok(Fidelity {
+        kinematics,
         modes_per_link: r.modes_per_link as usize,
         beam,
         actuator,
