@@ -220,6 +220,12 @@ pub struct PayloadEstimation {
     pub table_theta: Vec<f64>,
     /// Measurement index of θ_b2 (the elbow's pot), read when `table_theta` is not empty.
     pub theta_measurement: usize,
+    /// Under gravity the mode's ω² also changes with link 1's angle θ_b1 (the axial load of the
+    /// links' weight): ω²(θ_b1) = table_omega2 + s·sin θ_b1 + c·(cos θ_b1 − 1), with s and c of
+    /// each entry in `table_tilt_sin` and `table_tilt_cos` (shaped like `table_omega2`). Both
+    /// empty: no θ_b1 dependence (horizontal rigs).
+    pub table_tilt_sin: Vec<f64>,
+    pub table_tilt_cos: Vec<f64>,
     /// Forgetting factor of the least-squares fit per excited sample, in (0, 1].
     pub forgetting: f64,
     /// Initial and largest diagonal of the (normalised) parameter covariance.

@@ -23,8 +23,9 @@ use crate::validate::validate;
 pub const MAGIC: [u8; 8] = *b"FLEXCTL\0";
 /// The body layout this build writes and reads (2: the payload estimator's parameters; 3: its
 /// table over θ_b2 as well as the payload; 4: the rig's physics digest and the number of
-/// disturbance states, so that the daemon can bind and re-certify what it loads).
-pub const FORMAT_VERSION: u32 = 5;
+/// disturbance states, so that the daemon can bind and re-certify what it loads; 5: the model
+/// feedforward; 6: the payload table's θ_b1 dependence under gravity).
+pub const FORMAT_VERSION: u32 = 6;
 /// Size of the fixed header, bytes.
 pub const HEADER_LEN: usize = 24;
 

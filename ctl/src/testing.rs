@@ -206,6 +206,8 @@ pub fn payload_estimation(
         table_payload: table_payload.to_vec(),
         table_theta: Vec::new(),
         theta_measurement: 0,
+        table_tilt_sin: Vec::new(),
+        table_tilt_cos: Vec::new(),
         forgetting: 1.0 - ts,
         p0: 1e4,
         excitation_min: 0.01,

@@ -138,16 +138,17 @@ fn every_body_bit_flip_is_rejected_by_the_checksum() {
 fn wrong_version_is_named() {
     // 1: before the payload estimator's parameters joined the body (format 2); 2: before its
     // table gained the θ_b2 axis (format 3); 3: before the rig's physics digest and the
-    // disturbance-state count (format 4); 4: before the model feedforward (format 5).
-    for v in [1u32, 2, 3, 4, 6] {
+    // disturbance-state count (format 4); 4: before the model feedforward (format 5); 5: before
+    // the table's θ_b1 dependence (format 6).
+    for v in [1u32, 2, 3, 4, 5, 7] {
         let mut bytes = to_bytes(&small_artifact()).unwrap();
         bytes[8..12].copy_from_slice(&v.to_le_bytes());
         assert_eq!(
             msg(&from_bytes(&bytes).unwrap_err()),
-            format!("format version {v}, this build reads 5")
+            format!("format version {v}, this build reads 6")
         );
     }
-    assert_eq!(ctl::FORMAT_VERSION, 5);
+    assert_eq!(ctl::FORMAT_VERSION, 6);
 }
 
 #[test]

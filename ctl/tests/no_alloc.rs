@@ -201,6 +201,8 @@ fn step_with_the_payload_estimator_allocates_nothing() {
             // A table over θ_b2 too (pot 2 is measurement 1): the row interpolation runs.
             table_theta: vec![-1.0, 0.0, 1.0],
             theta_measurement: 1,
+            table_tilt_sin: Vec::new(),
+            table_tilt_cos: Vec::new(),
             table_omega2: [1.0, 1.2, 1.0]
                 .iter()
                 .flat_map(|f| est.table_omega2.iter().map(move |w| f * w))

@@ -203,6 +203,30 @@ fn bad_estimator_parameters_are_refused_with_the_field_named() {
             },
             "payload_estimator.theta_measurement",
         ),
+        (
+            ctl::PayloadEstimation {
+                table_tilt_sin: vec![0.0],
+                table_tilt_cos: vec![0.0],
+                ..good.clone()
+            },
+            "payload_estimator.table_tilt_sin = 1 entries",
+        ),
+        (
+            ctl::PayloadEstimation {
+                table_tilt_sin: vec![0.0; table.len()],
+                ..good.clone()
+            },
+            "payload_estimator.table_tilt_cos = 0 entries",
+        ),
+        (
+            // At θ_b1 = −π/2 every ω² would be 0: no mass could be read from the row.
+            ctl::PayloadEstimation {
+                table_tilt_sin: table.clone(),
+                table_tilt_cos: vec![0.0; table.len()],
+                ..good.clone()
+            },
+            "keeps the row > 0 and strictly decreasing at θ_b1 = 4.712 rad",
+        ),
     ];
     for (e, needle) in cases {
         let a = ArtifactBuilder::new(2, 1, 2, 1)

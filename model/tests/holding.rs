@@ -6,8 +6,8 @@ use model::config::{GRAVITY, Rig};
 use model::holding::static_load;
 use model::{OperatingPoint, linearize};
 
-/// The shipped rig `name` with the second-order kinematics of the bent link (the physics under test;
-/// `rig2dof-vertical.toml` ships the first-order ones until its payload estimator knows θ_b1).
+/// The shipped rig `name` with the second-order kinematics of the bent link, the physics under test
+/// (the default; explicit, so that a rig file's `kinematics` cannot change what is tested).
 fn rig_of(name: &str) -> Rig {
     common::rig(name).with_kinematics(model::config::Kinematics::SecondOrder)
 }

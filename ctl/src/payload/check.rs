@@ -120,5 +120,57 @@ fn check_table(e: &PayloadEstimation, d: Dims) -> Result<(), CtlError> {
             }
         }
     }
+    check_tilt(e, d)
+}
+
+/// Samples of θ_b1 over a turn at which the tilted rows must stay a usable table.
+const TILT_SAMPLES: usize = 16;
+
+/// The θ_b1 dependence: both parts or neither, shaped like the table, finite, and every row
+/// tilted to any θ_b1 still > 0 and strictly decreasing (the lookups need it).
+fn check_tilt(e: &PayloadEstimation, d: Dims) -> Result<(), CtlError> {
+    let (w, s, c) = (&e.table_omega2, &e.table_tilt_sin, &e.table_tilt_cos);
+    if s.is_empty() && c.is_empty() {
+        return Ok(());
+    }
+    for (name, t) in [("table_tilt_sin", s), ("table_tilt_cos", c)] {
+        if t.len() != w.len() {
+            return Err(bad(
+                name,
+                format!("{} entries", t.len()),
+                &format!("{} (one per table_omega2 entry), or none", w.len()),
+            ));
+        }
+        if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+            return Err(bad(&format!("{name}[{k}]"), t[k], "finite"));
+        }
+    }
+    if !(0..d.p).contains(&super::TILT_MEASUREMENT) {
+        return Err(bad(
+            "table_tilt_sin",
+            "a θ_b1 dependence",
+            "a shoulder pot among the measurements",
+        ));
+    }
+    let np = e.table_payload.len();
+    for i in 0..TILT_SAMPLES {
+        let a = std::f64::consts::TAU * i as f64 / TILT_SAMPLES as f64;
+        let (sa, ca) = (a.sin(), a.cos() - 1.0);
+        for r in 0..w.len() / np {
+            let row = |k: usize| w[r * np + k] + s[r * np + k] * sa + c[r * np + k] * ca;
+            for k in 0..np {
+                let (w, ok) = (row(k), row(k) > 0.0);
+                if !ok || (k > 0 && w >= row(k - 1)) {
+                    return Err(bad(
+                        &format!("table_tilt_sin[{}]", r * np + k),
+                        s[r * np + k],
+                        &format!(
+                            "a tilt that keeps the row > 0 and strictly decreasing at θ_b1 = {a:.3} rad"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     Ok(())
 }

@@ -113,6 +113,9 @@ pub const CLIP_HOLD: f64 = 8.0;
 /// followed, that re-interpolated the schedule's inner axis every sample for nothing. 1e-4
 /// (25 mg on the shipped 0–0.25 kg axis) is far below what changes a gain.
 pub const SCHEDULE_RESOLUTION: f64 = 1e-4;
+/// Measurement index of θ_b1 (the shoulder's pot, first by the signal order), read when the table
+/// depends on it (`PayloadEstimation::table_tilt_sin`).
+pub const TILT_MEASUREMENT: usize = 0;
 /// Most payloads, and most θ_b2 rows, of the ω² table.
 pub const MAX_TABLE: usize = 64;
 
@@ -137,6 +140,8 @@ pub struct PayloadEstimator {
     table_payload: Vec<f64>,
     table_theta: Vec<f64>,
     theta_measurement: usize,
+    table_tilt_sin: Vec<f64>,
+    table_tilt_cos: Vec<f64>,
     /// The table's row at the latest θ_b2 (first `table_payload.len()` entries).
     row: [f64; MAX_TABLE],
     /// ω²(θ_b2, m) of the start payload m at θ_b2 = 0: the elbow-angle shape g(θ_b2) of the
@@ -226,6 +231,8 @@ impl PayloadEstimator {
             table_payload: p.table_payload.clone(),
             table_theta: p.table_theta.clone(),
             theta_measurement: p.theta_measurement,
+            table_tilt_sin: p.table_tilt_sin.clone(),
+            table_tilt_cos: p.table_tilt_cos.clone(),
             row,
             shape_payload: p.start,
             shape_norm,
@@ -418,16 +425,17 @@ impl PayloadEstimator {
         omega2_at(&self.row[..np], &self.table_payload, self.shape_payload) / self.shape_norm
     }
 
-    /// g(θ_b2) at the elbow angle of `y` (1 without a θ_b2 axis).
+    /// g(θ_b2, θ_b1) at the joint angles of `y` (1 without a θ_b2 axis or a θ_b1 dependence).
     fn shape(&mut self, y: &[f64]) -> f64 {
-        if self.table_theta.is_empty() {
+        if self.table_theta.is_empty() && self.table_tilt_sin.is_empty() {
             return 1.0;
         }
         self.load_row(y);
         self.shape_of_row()
     }
 
-    /// The table's row at the elbow angle of `y` (the only row without a θ_b2 axis) into `row`.
+    /// The table's row at the joint angles of `y` into `row`: at the elbow angle (the only row
+    /// without a θ_b2 axis), then moved to link 1's angle θ_b1 under gravity.
     fn load_row(&mut self, y: &[f64]) {
         let np = self.table_payload.len();
         let theta = if self.table_theta.is_empty() {
@@ -442,6 +450,27 @@ impl PayloadEstimator {
             theta,
             &mut self.row[..np],
         );
+        if !self.table_tilt_sin.is_empty() {
+            let (s, c) = (y[TILT_MEASUREMENT].sin(), y[TILT_MEASUREMENT].cos() - 1.0);
+            let (mut ts, mut tc) = ([0.0; MAX_TABLE], [0.0; MAX_TABLE]);
+            table_row(
+                &self.table_tilt_sin,
+                np,
+                &self.table_theta,
+                theta,
+                &mut ts[..np],
+            );
+            table_row(
+                &self.table_tilt_cos,
+                np,
+                &self.table_theta,
+                theta,
+                &mut tc[..np],
+            );
+            for ((w, a), b) in self.row[..np].iter_mut().zip(&ts[..np]).zip(&tc[..np]) {
+                *w += a * s + b * c;
+            }
+        }
     }
 
     fn fit(&mut self, y: &[f64]) {

@@ -25,6 +25,8 @@ use serde::Deserialize;
 
 /// Points of the ω₁²(θ_b2, m_p) table along each axis.
 pub const TABLE_POINTS: usize = 17;
+/// Link 1's angle (rad) either side of 0 at which the θ_b1 dependence of the table is sampled.
+const TILT_ANGLE: f64 = 0.5;
 /// Excitation threshold as a multiple of the gauge's noise standard deviation.
 pub const EXCITATION_SIGMAS: f64 = 20.0;
 /// Standard deviation of the estimate at which the confidence is ½, fraction of the range.
@@ -199,11 +201,26 @@ pub fn payload_estimation(
         table_theta.clone()
     };
     let mut table_omega2 = Vec::with_capacity(rows.len() * TABLE_POINTS);
+    // Under gravity the links' axial load makes ω² depend on θ_b1 too: fitted per entry as
+    // s·sin θ_b1 + c·(cos θ_b1 − 1) from ±TILT_ANGLE (the first harmonic of a load ∝ sin θ_b1 and
+    // of a sag ∝ cos θ_b1).
+    let tilted = rig.gravity() != 0.0;
+    let (mut tilt_sin, mut tilt_cos) = (Vec::new(), Vec::new());
     for &th in &rows {
         for &m in &table_payload {
             arm.payload = m;
-            let (w2, _, _) = held_joint_modes(rig, &arm, &joint_angles(rig, th))?;
+            let mut angles = joint_angles(rig, th);
+            let (w2, _, _) = held_joint_modes(rig, &arm, &angles)?;
             table_omega2.push(w2[0]);
+            if tilted {
+                let mut at = |t1: f64| {
+                    angles[0] = t1;
+                    held_joint_modes(rig, &arm, &angles).map(|(w, _, _)| w[0])
+                };
+                let (up, down) = (at(TILT_ANGLE)?, at(-TILT_ANGLE)?);
+                tilt_sin.push((up - down) / (2.0 * TILT_ANGLE.sin()));
+                tilt_cos.push((up + down - 2.0 * w2[0]) / (2.0 * (TILT_ANGLE.cos() - 1.0)));
+            }
         }
     }
     let (w_hi, w_lo) = (
@@ -231,6 +248,8 @@ pub fn payload_estimation(
         table_payload,
         table_theta,
         theta_measurement: if nj > 1 { 1 } else { 0 },
+        table_tilt_sin: tilt_sin,
+        table_tilt_cos: tilt_cos,
         forgetting: 1.0 - ts / s.memory_s.max(ts),
         p0: 1e4,
         excitation_min: EXCITATION_SIGMAS * noise,
