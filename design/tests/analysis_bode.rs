@@ -29,7 +29,7 @@ fn args(rig: &str, input: &str, output: &str) -> BodeArgs {
 fn dc_gain_of_a_stiff_plant_is_minus_c_a_inverse_b() {
     // Hanging down (θ1 = −1.5 rad) gravity makes the joint a spring: A is invertible.
     let mut a = args("rig1dof-vertical.toml", "u1", "sg1_1");
-    a.plant.theta1 = -1.5;
+    a.plant.at.theta1 = -1.5;
     // Far below the slowest pole (the overdamped pendulum, ≈ 0.15 rad/s).
     a.wmin = Some(1e-8);
     let (plant, d) = compute(&a).unwrap();

@@ -192,16 +192,8 @@ fn tip_zero_of_the_1dof_link_converges_to_the_closed_form() {
     assert!(modes[4] < 0.005 && modes[4] < modes[0] / 10.0, "{modes:?}");
     assert!(fem[3] < 0.005 && fem[3] <= fem[0], "{fem:?}");
     // The payload (a point mass, at rest in the zero dynamics) does not move the zero.
-    let light = first_nmp(&PlantArgs {
-        elements: Some(10),
-        payload: Some(0.0),
-        ..PlantArgs::rig(&rig)
-    });
-    let heavy = first_nmp(&PlantArgs {
-        elements: Some(10),
-        payload: Some(0.3),
-        ..PlantArgs::rig(&rig)
-    });
+    let light = first_nmp(&fem10_at(&rig, 0.0));
+    let heavy = first_nmp(&fem10_at(&rig, 0.3));
     assert!((light - heavy).abs() < 1e-4 * exact, "{light} vs {heavy}");
     std::fs::remove_dir_all(rig.parent().unwrap()).ok();
 }
@@ -240,4 +232,14 @@ fn unknown_signals_and_sizes_are_named() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("--modes") && e.contains('9'), "{e}");
+}
+
+/// The rig at `kg` with a 10-element FEM beam.
+fn fem10_at(rig: &std::path::Path, kg: f64) -> PlantArgs {
+    let mut a = PlantArgs {
+        elements: Some(10),
+        ..PlantArgs::rig(rig)
+    };
+    a.at.payload = Some(kg);
+    a
 }

@@ -22,7 +22,7 @@ pub mod shapes;
 pub mod spectral;
 pub mod zeros;
 
-pub use plant::{OutputSet, Plant, PlantArgs};
+pub use plant::{OperatingPointArgs, OutputSet, Plant, PlantArgs};
 
 use crate::lti::LtiError;
 use nalgebra::DMatrix;

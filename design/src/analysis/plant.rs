@@ -4,12 +4,13 @@
 use super::{AnalysisError, Ss};
 use clap::Args;
 use model::config::BeamModel;
-use model::{LinearModel, OperatingPoint, Rig};
+use model::{LinearModel, ModelError, OperatingPoint, Rig};
 use std::path::PathBuf;
 
-/// The operating point and model size on the command line (as `design linearize`).
+/// A rig and the operating point to linearise it at, on the command line (`design linearize` and
+/// the analysis commands).
 #[derive(Debug, Clone, Args)]
-pub struct PlantArgs {
+pub struct OperatingPointArgs {
     /// The rig description.
     pub rig: PathBuf,
     /// Shoulder joint angle θ_b1, rad.
@@ -26,6 +27,35 @@ pub struct PlantArgs {
     /// Payload, kg (default: the rig's nominal payload).
     #[arg(long, value_name = "KG")]
     pub payload: Option<f64>,
+}
+
+impl OperatingPointArgs {
+    /// The operating point of `rig` these arguments name (θ_b2 only for a 2DOF rig).
+    pub fn operating_point(&self, rig: &Rig) -> Result<OperatingPoint, ModelError> {
+        let mut theta = vec![self.theta1];
+        match (rig.n_joints(), self.theta2) {
+            (2, t2) => theta.push(t2.unwrap_or(0.0)),
+            (_, Some(t2)) => {
+                return Err(ModelError::OperatingPoint {
+                    what: "--theta2".into(),
+                    value: t2.to_string(),
+                    expected: format!("no elbow angle: {} has one joint", rig.name),
+                });
+            }
+            _ => {}
+        }
+        Ok(OperatingPoint {
+            theta,
+            payload: self.payload.unwrap_or(rig.payload),
+        })
+    }
+}
+
+/// The operating point and model size on the command line.
+#[derive(Debug, Clone, Args)]
+pub struct PlantArgs {
+    #[command(flatten)]
+    pub at: OperatingPointArgs,
     /// Clamped-free modes per link (1..5), instead of the rig file's fidelity.
     #[arg(long, value_name = "N", conflicts_with = "elements")]
     pub modes: Option<usize>,
@@ -55,10 +85,12 @@ impl PlantArgs {
     /// Just a rig at its nominal operating point (θ = 0, nominal payload, its own fidelity).
     pub fn rig(path: impl Into<PathBuf>) -> PlantArgs {
         PlantArgs {
-            rig: path.into(),
-            theta1: 0.0,
-            theta2: None,
-            payload: None,
+            at: OperatingPointArgs {
+                rig: path.into(),
+                theta1: 0.0,
+                theta2: None,
+                payload: None,
+            },
             modes: None,
             elements: None,
         }
@@ -68,7 +100,7 @@ impl PlantArgs {
 impl Plant {
     /// Loads the rig, applies the model size and linearises.
     pub fn load(args: &PlantArgs) -> Result<Plant, AnalysisError> {
-        let mut rig = model::load_rig(&args.rig)?;
+        let mut rig = model::load_rig(&args.at.rig)?;
         if let Some(n) = args.modes {
             if !(1..=5).contains(&n) {
                 return Err(AnalysisError::Value {
@@ -90,22 +122,7 @@ impl Plant {
             }
             rig.fidelity.beam = BeamModel::Fem { elements: e };
         }
-        let mut theta = vec![args.theta1];
-        match (rig.n_joints(), args.theta2) {
-            (2, t2) => theta.push(t2.unwrap_or(0.0)),
-            (_, Some(t2)) => {
-                return Err(AnalysisError::Value {
-                    what: "--theta2",
-                    value: t2.to_string(),
-                    expected: format!("no elbow angle: {} has one joint", rig.name),
-                });
-            }
-            _ => {}
-        }
-        let op = OperatingPoint {
-            theta,
-            payload: args.payload.unwrap_or(rig.payload),
-        };
+        let op = args.at.operating_point(&rig)?;
         let lin = model::linearize(&rig, &op)?;
         Ok(Plant { rig, op, lin })
     }

@@ -2,10 +2,10 @@
 //! (equilibrium x0, holding input u0) and the continuous model A, B, C_m, C_c there.
 
 use super::{bad_input, format_matrix, print, rows, vector};
+use crate::analysis::OperatingPointArgs;
 use clap::Args;
-use model::{ModelError, OperatingPoint, linearize};
+use model::{ModelError, linearize};
 use serde_json::json;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Debug, Args)]
@@ -16,22 +16,8 @@ y0, operating_point, static_load (vertical rigs: holding currents and gauges at 
 --help`; null otherwise). Angles in rad from the horizontal (+x); θ_b2 relative to link 1's tip."
 )]
 pub struct LinearizeArgs {
-    /// The rig description.
-    pub rig: PathBuf,
-    /// Shoulder joint angle θ_b1, rad.
-    #[arg(
-        long,
-        value_name = "RAD",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub theta1: f64,
-    /// Elbow joint angle θ_b2, rad (2DOF rigs only).
-    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
-    pub theta2: Option<f64>,
-    /// Payload, kg (default: the rig's nominal payload).
-    #[arg(long, value_name = "KG")]
-    pub payload: Option<f64>,
+    #[command(flatten)]
+    pub at: OperatingPointArgs,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -47,23 +33,8 @@ pub fn run(args: LinearizeArgs) -> ExitCode {
 
 /// The command's output text.
 pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
-    let rig = model::load_rig(&args.rig)?;
-    let mut theta = vec![args.theta1];
-    match (rig.n_joints(), args.theta2) {
-        (2, t2) => theta.push(t2.unwrap_or(0.0)),
-        (_, Some(t2)) => {
-            return Err(ModelError::OperatingPoint {
-                what: "--theta2".into(),
-                value: t2.to_string(),
-                expected: format!("no elbow angle: {} has one joint", rig.name),
-            });
-        }
-        _ => {}
-    }
-    let op = OperatingPoint {
-        theta,
-        payload: args.payload.unwrap_or(rig.payload),
-    };
+    let rig = model::load_rig(&args.at.rig)?;
+    let op = args.at.operating_point(&rig)?;
     let lin = linearize(&rig, &op)?;
     let load = (rig.mounting == model::config::Mounting::Vertical)
         .then(|| model::holding::static_load(&rig, &lin));

@@ -6,6 +6,7 @@ use super::style;
 use super::{PlotError, PlotSummary};
 use nalgebra::{Complex, DMatrix};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -122,28 +123,7 @@ impl Figure for PoleFigure<'_> {
                 .filter(|p| p.re.is_finite() && p.im.is_finite())
                 .map(|p| (p.re, p.im))
                 .collect();
-            let ann = if set.closed {
-                chart
-                    .draw_series(
-                        pts.into_iter()
-                            .map(|p| Circle::new(p, 5, c.stroke_width(2))),
-                    )
-                    .map_err(de)?
-            } else {
-                chart
-                    .draw_series(pts.into_iter().map(|p| Cross::new(p, 5, c.stroke_width(2))))
-                    .map_err(de)?
-            };
-            let closed = set.closed;
-            ann.label(&set.label).legend(move |(x, y)| {
-                let centre = (x + 10, y);
-                let e: DynElement<'static, DB, (i32, i32)> = if closed {
-                    Circle::new(centre, 5, c.stroke_width(2)).into_dyn()
-                } else {
-                    Cross::new(centre, 5, c.stroke_width(2)).into_dyn()
-                };
-                e
-            });
+            draw_marks(&mut chart, set.closed, &set.label, pts, c)?;
             series += 1;
         }
         chart
@@ -161,4 +141,37 @@ impl Figure for PoleFigure<'_> {
 /// Draw the pole sets with the unit circle into a square figure.
 pub fn draw_pole_map(title: &str, sets: &[PoleSet], path: &Path) -> Result<PlotSummary, PlotError> {
     render(&PoleFigure { title, sets }, path, (700, 700))
+}
+
+/// Draws one pole set's points, circles for a closed loop and crosses for an open one, with its
+/// legend entry (the z-plane map and the s-plane map).
+pub(super) fn draw_marks<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    closed: bool,
+    label: &str,
+    pts: Vec<(f64, f64)>,
+    c: RGBColor,
+) -> Result<(), String> {
+    let ann = if closed {
+        chart
+            .draw_series(
+                pts.into_iter()
+                    .map(|p| Circle::new(p, 5, c.stroke_width(2))),
+            )
+            .map_err(de)?
+    } else {
+        chart
+            .draw_series(pts.into_iter().map(|p| Cross::new(p, 5, c.stroke_width(2))))
+            .map_err(de)?
+    };
+    ann.label(label).legend(move |(x, y)| {
+        let centre = (x + 10, y);
+        let e: DynElement<'static, DB, (i32, i32)> = if closed {
+            Circle::new(centre, 5, c.stroke_width(2)).into_dyn()
+        } else {
+            Cross::new(centre, 5, c.stroke_width(2)).into_dyn()
+        };
+        e
+    });
+    Ok(())
 }

@@ -4,7 +4,7 @@
 //! fast ones squeeze the slow ones into the origin (as a 1 kHz design's z-plane map squeezes
 //! them all to z ≈ 1). Discrete poles enter as s = ln(z)/T ([`z_to_s`]).
 
-use super::poles::PoleSet;
+use super::poles::{PoleSet, draw_marks};
 use super::render::{Figure, de, render};
 use super::style;
 use super::{PlotError, PlotSummary};
@@ -114,28 +114,7 @@ impl Figure for SPlane<'_> {
                 .filter(|p| p.re.is_finite() && p.im.is_finite())
                 .map(|&p| self.map(p))
                 .collect();
-            let closed = set.closed;
-            let ann = if closed {
-                chart
-                    .draw_series(
-                        pts.into_iter()
-                            .map(|p| Circle::new(p, 5, c.stroke_width(2))),
-                    )
-                    .map_err(de)?
-            } else {
-                chart
-                    .draw_series(pts.into_iter().map(|p| Cross::new(p, 5, c.stroke_width(2))))
-                    .map_err(de)?
-            };
-            ann.label(&set.label).legend(move |(x, y)| {
-                let centre = (x + 10, y);
-                let e: DynElement<'static, DB, (i32, i32)> = if closed {
-                    Circle::new(centre, 5, c.stroke_width(2)).into_dyn()
-                } else {
-                    Cross::new(centre, 5, c.stroke_width(2)).into_dyn()
-                };
-                e
-            });
+            draw_marks(&mut chart, set.closed, &set.label, pts, c)?;
             series += 1;
         }
         chart

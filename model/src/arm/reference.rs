@@ -99,18 +99,21 @@ impl ArmModel {
             )
         };
         if last == 0 {
-            let (p, a) = eval_point(
-                &f1,
-                l1.length,
-                &l1.tip_psi,
-                &l1.tip_gram,
-                l1.offset,
-                z,
-                zd,
-                jx,
-                jy,
+            // The payload sits at link 1's tip: the point just evaluated, with its Jacobians.
+            let [jtx, jty] = &*jo2;
+            vg += accumulate(
+                self.payload,
+                g,
+                tip_p,
+                tip_a,
+                jtx,
+                jty,
+                &l1.active,
+                n,
+                m,
+                rhs,
+                grav,
             );
-            vg += accumulate(self.payload, g, p, a, jx, jy, &l1.active, n, m, rhs, grav);
         } else {
             let l2 = &self.links[1];
             let n2 = l2.basis.n();
