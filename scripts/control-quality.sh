@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The control-quality table of issue 15, in one command: for each shipped rig, its shipped design
+# The control-quality table of docs/feedforward.md, in one command: for each shipped rig, its shipped design
 # with today's law (static map), LQG + input shaping (ZVD) and LQG + model feedforward, on the
 # nonlinear plant with one mode more than the design model, sensor noise on, the true payload at
 # the nominal and 20 % above it (the controller starts at the nominal, estimator on), a 0.5 rad

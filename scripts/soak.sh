@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak test (outside CI, issue 8 part 3): the real-time dry run at 1 kHz for 30 minutes with
+# Soak test (outside CI): the real-time dry run at 1 kHz for 30 minutes with
 # rtd-log attached. Reports the wake-up latency percentiles and histogram, overruns, lost
 # samples, and the resident memory (VmRSS) of rtd at the start, after 1 minute and at the end.
 # What it must show: 0 lost samples, VmRSS unchanged after the first minute, no overrun-policy

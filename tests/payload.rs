@@ -1,4 +1,4 @@
-//! Online payload estimation on the simulated nonlinear rig (issue #7): the estimate, unknown
+//! Online payload estimation on the simulated nonlinear rig: the estimate, unknown
 //! payload on the plant, controller starting from the nominal payload (0.1 kg), true payload
 //! 0.3, 0.6 and 0.9 × the schedule's maximum (0.25 kg), horizontal mounting, 1DOF and 2DOF
 //! (the 2DOF fit reads link 1's outer gauge and maps its frequency through the ω²(θ_b2, m_p)

@@ -1,4 +1,4 @@
-//! Issue 14: a checksummed but wrong `ctl.bin` never moves the arm. The forged artifacts are
+//! A checksummed but wrong `ctl.bin` never moves the arm. The forged artifacts are
 //! refused by the binaries a user runs, `rtd` before it opens the backend and `design inspect`,
 //! with the reason named.
 
@@ -73,8 +73,8 @@ fn a_forged_positive_feedback_controller_is_refused_by_rtd_and_design_inspect() 
     ctl::save(&path, &forged).unwrap();
     let (code, err) = rtd(&path, "rig1dof-horizontal.toml", &dir);
     assert_eq!(code, Some(1), "{err}");
-    // The issue's measurement: the true radius of its points was 1.02; with the gear's efficiency
-    // (issue 16: η = 0.75 on the gm60, b_u × 0.75) it is 1.0195.
+    // The reported measurement: the true radius of its points was 1.02; with the gear's efficiency
+    // (η = 0.75 on the gm60, b_u × 0.75) it is 1.0195.
     assert!(
         err.contains("certificate: unstable closed loop")
             && err.contains("recomputed rho = 1.0195"),

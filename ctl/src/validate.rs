@@ -110,7 +110,7 @@ pub fn validate(a: &Artifact) -> Result<(), CtlError> {
         crate::payload::check(e, d)?;
     }
     let shape: Vec<String> = a.axes.iter().map(|ax| ax.grid.len().to_string()).collect();
-    // Checked: a product that wrapped to 0 let an empty `points` through (issue 14).
+    // Checked: a product that wrapped to 0 would let an empty `points` through.
     let Some(expected_points) = grid_points(a.axes.iter().map(|ax| ax.grid.len())) else {
         return Err(invalid(format!(
             "schedule grid {} has more than {MAX_GRID_POINTS} points",

@@ -1,4 +1,4 @@
-//! The loader, the validator and the reference parser are bounded (issue 14, item 9): a grid
+//! The loader, the validator and the reference parser are bounded (RELIABILITY.md, "Bounded inputs"): a grid
 //! product is computed with checked arithmetic and bounded, the period lies in what `rtd` runs,
 //! `ctl.bin` and `table:` files must be regular files of bounded size (the header checked
 //! before the body is read), and errors quote long specs cut short and never a file that is

@@ -1,4 +1,4 @@
-//! The guards that do not trust the controller (issue 14, item 3; `ctl::guard`): the reference
+//! The guards that do not trust the controller (`ctl::guard`): the reference
 //! margin of the shaper, the following-error and divergence guards of the runner, their
 //! defaults and their checks. Closed loops on a tacho-loop joint simulated here (θ̇ = g·u, the
 //! 1DOF rig's g = 0.555 rad/s per V, pot noise 5·10⁻⁴ rad).

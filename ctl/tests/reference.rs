@@ -363,7 +363,7 @@ fn shaper_clamps_and_rate_limits() {
     assert_eq!(n, 150);
 }
 
-/// Issue 14: a move may not ask for more acceleration than the rig's `safety.accel_max`, and
+/// A move may not ask for more acceleration than the rig's `safety.accel_max`, and
 /// without its own limit it gets the rig's.
 #[test]
 fn a_move_beyond_the_rigs_acceleration_limit_is_refused_and_the_rigs_is_the_default() {

@@ -3,7 +3,7 @@
 //! whole, on 2 threads and on 1, beside its baseline in the same process: one candidate judged
 //! in full (synthesis and the three scenario runs, never cut). The ratio tune / baseline is how
 //! many full candidates the search cost; candidates / ratio is what the cuts and the threads
-//! saved. Target (issue 15): the tuning within 2 minutes on the 2-core machine.
+//! saved. Target: the tuning within 2 minutes on the 2-core machine.
 
 use design::synth::Design;
 use design::tune::{Problem, Space, TuneSpec, judge, tune};

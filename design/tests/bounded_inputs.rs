@@ -1,4 +1,4 @@
-//! Every input of `design` is bounded (issue 14, item 9): grid sizes, sampling periods and
+//! Every input of `design` is bounded (RELIABILITY.md, "Bounded inputs"): grid sizes, sampling periods and
 //! simulated durations are checked before anything is allocated, files must be regular and of
 //! a bounded size, and no error quotes a file that is not of its kind. The binary cases run in a
 //! child under `RLIMIT_AS` and a hang guard (`support/child.rs`). On the code before the fix: a

@@ -208,7 +208,7 @@ fn help_shows_an_example() {
     }
 }
 
-/// Issue 16, item 2: the vertical 2DOF rig at its maximum payload reads −760 µε of ±1000 on the
+/// The drive's limits at rest: the vertical 2DOF rig at its maximum payload reads −760 µε of ±1000 on the
 /// shoulder's root gauge and holds its shoulder with more than the winding's continuous rating;
 /// `design modes` and `design linearize` now say so, in text and in JSON. Holding current by hand:
 /// the linearisation's u0 through the amplifier at rest, i = k_p u0/R_a (params.toml: gm60 k_p 3,

@@ -183,7 +183,7 @@ fn default_1dof_integral_loop_margins_bracket_the_stable_gains() {
     }]);
     // The weights the file had before the model feedforward (q_p 400, q_v 1, q_i 1e-3, q_w 1e-4):
     // the loop whose shape the assertions below describe. Since the gear has an efficiency η
-    // (issue 16) a volt of u gives η of the torque it gave: r = η² weighs the same torque as
+    // With the gear's efficiency η a volt of u gives η of the torque it gave: r = η² weighs the same torque as
     // r = 1 did (with r = 1 on η = 0.75 the phase margin is 98.7°).
     use design::synth::{PerItem, ProcessNoise};
     let eta = model::load_rig(&cfg("rig1dof-horizontal.toml"))

@@ -1,4 +1,4 @@
-//! Closed-loop simulation (issue 4, "What it must show"): linear exactness against A_cl, integral
+//! Closed-loop simulation: linear exactness against A_cl, integral
 //! action under disturbance and payload mismatch, anti-windup, the default designs on a plant with
 //! more modes than their design model, reproducibility, and `design simulate`'s bad input.
 //!
@@ -517,7 +517,7 @@ fn controller_payload_fixes_the_scheduled_payload_and_refuses_values_off_the_axi
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Issue 16, item 2: the simulation reports the drive's limits. The anti-windup scenario (the
+/// The simulation reports the drive's limits. The anti-windup scenario (the
 /// stall torque against the joint for 2 s) holds the drive in its limits; the standard move of
 /// the shipped 1DOF design stays inside them.
 #[test]

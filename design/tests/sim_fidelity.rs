@@ -1,4 +1,4 @@
-//! The simulated plant's integration error on the standard 2DOF move (`design simulate` of issue 4:
+//! The simulated plant's integration error on the standard 2DOF move (`design simulate` of
 //! rig2dof-horizontal under design-2dof, "move:0.5|move:0.3"): the simulator's integrator at its
 //! substep rule against classical RK4 at a tenth of that step, driven by the voltages of a
 //! closed-loop run. The true tip angles must agree far below what the pots resolve (quantisation

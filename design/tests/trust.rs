@@ -1,4 +1,4 @@
-//! Issue 14, items 1 and 2: a checksummed but wrong ctl.bin is refused by the verification that
+//! A checksummed but wrong ctl.bin is refused by the verification that
 //! `rtd` and `design inspect` run at load and `design synth` before it writes, and the design
 //! tool refuses up front what exceeds the rig's envelope.
 

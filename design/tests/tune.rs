@@ -1,4 +1,4 @@
-//! `design tune` (issue 15, item 3): the tuner never returns worse than its start, improves a
+//! `design tune`: the tuner never returns worse than its start, improves a
 //! deliberately bad start, writes a design file that `design synth` reads with only the weights
 //! changed, is deterministic (same seed, same result, whatever the thread count), and refuses bad
 //! input with a clear error.
@@ -107,7 +107,7 @@ fn a_deliberately_bad_start_is_improved_strictly_by_raising_a_tracking_weight() 
     // (q_p) or its integral's (q_i). Under the static law the integral's is the stronger lever:
     // raising q_p alone takes the score from 33.31 to 33.08 only, and the best raises q_i 1000×
     // with q_p at 40 or at 0.4 within 0.1 % of each other's score (a near tie that the physics of
-    // issue 16 tipped toward keeping q_p).
+    // the drive's efficiency tipped toward keeping q_p).
     let raised = |name: &str| {
         let k = t
             .space

@@ -4,8 +4,8 @@
 //! tables, run CSVs, `--model` JSON) is read through [`BoundedFile`] (or [`read_bounded`],
 //! [`read_bounded_string`]), which
 //!
-//! 1. opens with `O_NONBLOCK`, so that a FIFO or a device cannot hang the open (issue 14: a FIFO
-//!    as `ctl.bin` hung `rtd` forever);
+//! 1. opens with `O_NONBLOCK`, so that a FIFO or a device cannot hang the open (a FIFO given as
+//!    `ctl.bin` would hang `rtd` forever);
 //! 2. `fstat`s the open file (not the path: no race with a rename) and refuses anything but a
 //!    regular file (`/dev/zero` was read until memory ran out);
 //! 3. refuses a file larger than the maximum for its kind before reading a byte (a 100 MB rig

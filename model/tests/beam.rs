@@ -208,7 +208,7 @@ fn fem_with_tip_mass_agrees_with_the_exact_tip_mass_modes() {
     }
 }
 
-/// A tip body reaching beyond the tip (link 2 locked straight on link 1: issue 16): its static
+/// A tip body reaching beyond the tip (link 2 locked straight on link 1): its static
 /// moment enters the frequency equation and the shapes. The modes satisfy the tip conditions
 /// EI φ'' = ω²(Sφ + Jφ') and EI φ''' = −ω²(mφ + Sφ'), are orthonormal (to ρaL/4) under the mass
 /// operator with the body's [[m, S], [S, J]], and agree with a fine FEM mesh carrying the same body.

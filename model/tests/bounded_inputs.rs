@@ -1,4 +1,4 @@
-//! Rig files and parameter databases are read bounded (issue 14, item 9): regular files of at
+//! Rig files and parameter databases are read bounded (RELIABILITY.md, "Bounded inputs"): regular files of at
 //! most 1 MiB, checked before reading, and a file that is not TOML never has its content
 //! printed. On the code before the fix: `params = "/etc/shadow"` printed its first line, a
 //! 100 MB rig took 5 GB and printed a 105 MB error, `/dev/zero` was read until memory ran out

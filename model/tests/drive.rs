@@ -1,4 +1,4 @@
-//! The drive's limits (issue 16, item 2): the amplifier's supply and current limit, the gear's
+//! The drive's limits: the amplifier's supply and current limit, the gear's
 //! efficiency, and what the simulated rig reports of them. Hand computations use the database
 //! values only (`configs/params.toml` through the rig), never the actuator code under test.
 

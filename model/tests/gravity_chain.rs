@@ -1,6 +1,6 @@
 //! The arm under gravity against an independent, geometrically exact model (`chain`: rigid segments
-//! and rotational springs, exact kinematics, Newton equilibrium, linearised about it). Issue 16:
-//! without the links' foreshortening gravity moved the first mode the wrong way (hanging down instead
+//! and rotational springs, exact kinematics, Newton equilibrium, linearised about it).
+//! Without the links' foreshortening gravity moved the first mode the wrong way (hanging down instead
 //! of up, upright up instead of down, −2.4 % held horizontal), the 2DOF locked-link modes were
 //! 16–44 % high (no static moment in link 1's tip body) and the 1DOF tacho pole moved by 6.4 %.
 //!
@@ -283,7 +283,7 @@ fn chain_converges_and_its_extrapolation_is_settled() {
     }
 }
 
-/// The `kinematics = "first-order"` switch gives back the seed's assumed modes, with the issue's
+/// The `kinematics = "first-order"` switch gives back the seed's assumed modes, with its
 /// wrong-way shift: hanging, the 1DOF link's first mode below the exact model's by more than 2 %
 /// (7.379 against 7.543 Hz at 0.1 kg), where the second-order kinematics are within 0.5 %.
 #[test]

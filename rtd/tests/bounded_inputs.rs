@@ -1,4 +1,4 @@
-//! Every input of `rtd` is bounded (issue 14, item 9): a controller, rig, parameter database or
+//! Every input of `rtd` is bounded (RELIABILITY.md, "Bounded inputs"): a controller, rig, parameter database or
 //! reference table that is a device, a FIFO, huge or not of its kind, and command-line numbers
 //! out of range, each end in a clear error naming the file or option, with bounded memory and
 //! without quoting the file. Each case runs the real binary in a child under `RLIMIT_AS` and a

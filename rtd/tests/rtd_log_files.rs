@@ -1,4 +1,4 @@
-//! `rtd-log` keeps every row it was given (issue 14): killed and restarted on the same `-o` it
+//! `rtd-log` keeps every row it was given: killed and restarted on the same `-o` it
 //! overwrites nothing and had every row older than its flush bound on the file; a daemon
 //! restart starts a new run file (with the events of each run beside it); a full filesystem
 //! leaves whole rows only, the loss counted, and a non-zero exit.

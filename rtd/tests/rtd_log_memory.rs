@@ -1,4 +1,4 @@
-//! `rtd-log`'s memory does not grow with the run (issue 14: it kept 16 B per sample, ≈ 1.4 GB
+//! `rtd-log`'s memory does not grow with the run (it once kept 16 B per sample, ≈ 1.4 GB
 //! a day at 1 kHz): 10⁶ samples through the in-process [`Recorder`] leave its heap where it
 //! was after the first thousand. A counting global allocator measures the bytes live.
 

@@ -1,4 +1,4 @@
-//! Issue 14, items 6 and 8, against the `rtd` and `rtd-log` binaries: logging never blocks
+//! RELIABILITY.md's telemetry promises, against the `rtd` and `rtd-log` binaries: logging never blocks
 //! (a stalled stderr loses no telemetry sample, a command flood writes a bounded number of
 //! lines), and telemetry stays available (a same-uid process hogging every slot it can locks
 //! out neither the logger nor the stop; a root directory anyone may write is refused).
@@ -208,7 +208,7 @@ fn cycles(stats: &Path) -> u64 {
 
 /// Item 6. rtd's stderr is a full pipe nobody reads while a command flood makes the publisher
 /// thread log all it can: today the first log line blocks (72 % of the samples were lost in
-/// the issue's run, and the daemon never exits); now every sample reaches rtd-log, the final
+/// the original report's run, and the daemon never exits); now every sample reaches rtd-log, the final
 /// one included, and rtd exits on time.
 #[test]
 fn a_stalled_stderr_loses_no_telemetry_sample() {
@@ -258,7 +258,7 @@ fn a_stalled_stderr_loses_no_telemetry_sample() {
 
 /// Item 6. A flood of malformed commands (tens of thousands a second) is answered in full
 /// but logged at most 10 lines a second per kind, with a "… N more like this" summary, and
-/// without ANSI colour since stderr is a pipe; today every rejection is a line (the issue
+/// without ANSI colour since stderr is a pipe; today every rejection is a line (it once
 /// measured 450 000 lines in 9 s).
 #[test]
 fn a_command_flood_writes_a_bounded_number_of_log_lines() {

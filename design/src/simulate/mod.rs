@@ -71,7 +71,7 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 
 /// The number of samples of `duration` s at period `ts`, if it is at most [`MAX_SAMPLES`]:
 /// checked before anything is allocated for them (`--duration 1e9` or a tiny `ts` aborted on
-/// the allocation, issue 14).
+/// the allocation: RELIABILITY.md, "Bounded inputs").
 pub fn sample_count(duration: f64, ts: f64) -> Result<usize, SimError> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(SimError::Option {

@@ -1,4 +1,4 @@
-//! The payload estimate against the true payload (issue #7's figure): the rig under a controller
+//! The payload estimate against the true payload (docs/payload.md's figure): the rig under a controller
 //! with its online estimator, one 0.5 rad step at 0.5 s, for several true payloads unknown to the
 //! controller, which starts from the rig's nominal payload.
 

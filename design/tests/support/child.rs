@@ -2,7 +2,7 @@
 //! guard, and reports how it ended and its peak memory: an unbounded read or allocation fails
 //! the test instead of the machine, and a hang fails it after [`HANG_GUARD`] (failure
 //! detection, not a speed assertion). Included with `#[path]` by the `bounded_inputs` tests of
-//! `design` and `rtd` (issue 14, "every input is bounded").
+//! `design` and `rtd` (RELIABILITY.md, "Bounded inputs").
 #![allow(dead_code)]
 
 use std::io::Read;

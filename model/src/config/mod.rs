@@ -55,7 +55,7 @@ pub enum Kinematics {
     /// that follow. Gravity and rotation stiffen or soften the links as they should.
     SecondOrder,
     /// The seed's assumed-modes kinematics: a point sits at ξ along the link whatever its
-    /// deflection (no foreshortening). Wrong under gravity (issue 16); kept for the seed's
+    /// deflection (no foreshortening). Wrong under gravity (it moves the hanging mode the wrong way); kept for the seed's
     /// equations and for a rig whose payload estimator was designed on it.
     FirstOrder,
 }

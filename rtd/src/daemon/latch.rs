@@ -1,4 +1,4 @@
-//! A fault latches (issue 14 item 4): after a fault, a stall or a crash the rig stays held
+//! A fault latches: after a fault, a stall or a crash the rig stays held
 //! (safe output, no loop) until an operator clears the latch; the reason is kept in a state
 //! directory and shown at every start until then.
 //!
@@ -10,8 +10,8 @@
 //! - `<rig>.cleared`: the last latch an operator cleared, kept for the record.
 //!
 //! Every function here expects the caller to hold the rig's lock ([`super::owner`]), so that
-//! two processes never race on these files; [`reset`] takes it itself. Issue 17's command
-//! client will call [`Latch::clear`] from a daemon that holds the lock already.
+//! two processes never race on these files; [`reset`] takes it itself. A caller that holds
+//! the lock already calls [`Latch::clear`].
 
 use super::owner;
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! The daemon: start-up in the order of issue 5 part 1, each step checked and reported, then
+//! The daemon: start-up in the order of [`steps::Step`], each step checked and reported, then
 //! the loop, the supervisor and telemetry, and the exit report.
 //!
 //! 1. load and validate `ctl.bin` (refused before any backend is opened); then take the rig's

@@ -1,4 +1,4 @@
-//! One owner per device and per rig (issue 14 item 5): exclusive, non-blocking `flock`s on lock
+//! One owner per device and per rig: exclusive, non-blocking `flock`s on lock
 //! files in a lock directory, taken after the controller is loaded and before the backend is
 //! opened, so that a second `rtd` is refused before it touches the hardware.
 //!

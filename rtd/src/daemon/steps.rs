@@ -3,7 +3,7 @@
 use crate::rt::SetupError;
 use std::fmt;
 
-/// The start-up steps in the order the daemon runs them (issue 5 part 1).
+/// The start-up steps in the order the daemon runs them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Step {
     LoadController,

@@ -170,7 +170,7 @@ impl LoopStats {
     }
 }
 
-/// What `--stats-json` writes: exactly the keys of issue 5 part 9.
+/// What `--stats-json` writes: its keys are part of the interface (docs/telemetry.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StatsJson {
     pub cycles: u64,

@@ -1,4 +1,4 @@
-//! A fault latches (issue 14 item 4), against the `rtd` binary on the simulated rig: a run that
+//! A fault latches, against the `rtd` binary on the simulated rig: a run that
 //! faults exits 3 and keeps the reason in the state directory; every start after it is held
 //! (exit 4, the reason and the reset command named, no backend opened) until `rtd reset`; a
 //! run killed with SIGKILL leaves the next start held too.

@@ -1,4 +1,4 @@
-//! The fault-injection matrix (issue 8 part 2; the table is in RELIABILITY.md): one test per
+//! The fault-injection matrix (the table is in RELIABILITY.md): one test per
 //! case, each asserting the end state, the event emitted with its reason, and that the last
 //! output written is the safe output. Sensor and I/O faults are injected into the simulated
 //! rig by a recording wrapper ([`common::Rec`]); timing faults by a law that sleeps; signals

@@ -1,4 +1,4 @@
-//! One owner per rig (issue 14 item 5), against the `rtd` binary on the simulated rig: a second
+//! One owner per rig, against the `rtd` binary on the simulated rig: a second
 //! daemon on a rig name that a running one owns is refused (exit 5, the holder's pid named)
 //! after loading its controller and before opening its backend, whichever backend; and the
 //! lock goes with the holder, even when it is killed. (The same device under another rig

@@ -1,4 +1,4 @@
-//! Least privilege (issue 8 part 4): started as root, `rtd` refuses unless told which user to
+//! Least privilege: started as root, `rtd` refuses unless told which user to
 //! become; with `--user` it runs as that user with only CAP_SYS_NICE and CAP_IPC_LOCK (and
 //! still gets SCHED_FIFO and mlockall through them), an empty ambient set, a bounding set of
 //! the two and no_new_privs. Someone outside the trust model (another uid) can neither command

@@ -1,5 +1,5 @@
 //! Telemetry faults, against real iceoryx2 services and the `rtd-log` binary: a subscriber
-//! that never reads (and issue 5's claim that it changes nothing in the loop), `rtd-log`
+//! that never reads (and the claim that it changes nothing in the loop), `rtd-log`
 //! killed and restarted mid-run, a command flood with malformed commands among it.
 
 use crate::common::*;
@@ -208,7 +208,7 @@ fn run_beside_logger(stalled: bool) -> LoopRun {
     run
 }
 
-/// Issue 5: a subscriber that never reads does not change the loop's wake-up latency or
+/// A subscriber that never reads does not change the loop's wake-up latency or
 /// compute time beyond noise, and `rtd-log` beside it loses nothing. Two 3 s runs at the same
 /// time (so that both see the same load of a shared machine), one with the stalled subscriber,
 /// one without. The bounds are loose, but far below what a loop that waited for the

@@ -1,6 +1,6 @@
 //! An append-only file of whole lines: what `rtd-log` writes its CSV and its events through.
 //!
-//! Three promises, each a fault of the old `BufWriter` (issue 14):
+//! Three promises, each a fault of the old `BufWriter`:
 //! - it is created, never opened over an existing file ([`LineFile::create_new`]);
 //! - what is not yet on the file is bounded: at most [`FlushPolicy::max_lines`] lines, and
 //!   none older than [`FlushPolicy::max_age`] once [`LineFile::tick`] is called (the logger

@@ -3,7 +3,7 @@
 //! .header()`, the same as `design simulate` writes) or, when none is published,
 //! [`RunSchema::generic`] ones, and the events beside it as JSON lines.
 //!
-//! It keeps every row it is given (issue 14): it never opens an existing file (`run.csv`
+//! It keeps every row it is given: it never opens an existing file (`run.csv`
 //! taken → `run.1.csv`, [`runfiles`]); every daemon run gets its own files ([`recorder`]);
 //! rows reach the file within 64 rows or 50 ms, and are fsynced at the end ([`linefile`]);
 //! a failed write (full disk, EIO) leaves the file at its last whole row, counts the rows
