@@ -3,54 +3,17 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use common::Rng;
+use counting_alloc::counted;
 use ctl::testing::ArtifactBuilder;
 use ctl::{AxisVar, Controller, Reference, ReferenceContext, ReferenceShaper};
 
-struct Counting;
-
-thread_local! {
-    static ENABLED: Cell<bool> = const { Cell::new(false) };
-    // Per thread: the test harness runs tests on parallel threads.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ENABLED.with(Cell::get) {
-            ALLOCS.with(|n| n.set(n.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ENABLED.with(Cell::get) {
-            ALLOCS.with(|n| n.set(n.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = ALLOCS.with(Cell::get);
-    ENABLED.with(|e| e.set(true));
-    let out = f();
-    ENABLED.with(|e| e.set(false));
-    (out, ALLOCS.with(Cell::get) - before)
-}
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn the_counter_sees_allocations() {
-    let (_v, n) = counted(|| vec![1.0f64; 16]);
-    assert!(n >= 1, "the counting allocator must count a Vec");
+    counting_alloc::assert_installed();
 }
 
 #[test]

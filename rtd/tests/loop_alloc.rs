@@ -4,57 +4,23 @@
 //! rig (model's nonlinear plant), ctl's controller step with reference and shaper, and the
 //! telemetry rings of the iceoryx2 publisher.
 
+use counting_alloc::allocations as allocs_here;
 use rtd::io::Backend;
 use rtd::io::sim::SimBackend;
 use rtd::looping::{CtlLaw, LoopConfig, Monotonic, Observer, RtLoop, Shared, TelemetryPort};
 use rtd::state::State;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 
-struct Counting;
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    // Per thread, so tests running in parallel do not see each other's allocations.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    if ARMED.with(Cell::get) {
-        ALLOCS.with(|n| n.set(n.get() + 1));
-    }
-}
-
-/// Allocations made so far on the calling thread while armed.
-fn allocs_here() -> usize {
-    ALLOCS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 struct Flag;
 impl Observer for Flag {
     fn armed(&mut self) {
-        ARMED.with(|a| a.set(true));
+        counting_alloc::arm();
     }
     fn finished(&mut self) {
-        ARMED.with(|a| a.set(false));
+        counting_alloc::disarm();
     }
 }
 

@@ -2,35 +2,14 @@
 //! a day at 1 kHz): 10⁶ samples through the in-process [`Recorder`] leave its heap where it
 //! was after the first thousand. A counting global allocator measures the bytes live.
 
+use counting_alloc::live_bytes;
 use rtd::telemetry::Sample;
 use rtd::telemetry::logger::linefile::FlushPolicy;
 use rtd::telemetry::logger::recorder::Recorder;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicIsize, Ordering::Relaxed};
 use std::time::{Duration, Instant};
 
-struct Counting;
-
-/// Bytes allocated and not yet freed, by every thread (this binary runs one test).
-static LIVE: AtomicIsize = AtomicIsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LIVE.fetch_add(layout.size() as isize, Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size() as isize, Relaxed);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LIVE.fetch_add(new_size as isize - layout.size() as isize, Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 /// A small sample (one measurement) so that 10⁶ rows stay a small file.
 fn sample(seq: u64) -> Sample {
@@ -73,9 +52,9 @@ fn the_recorders_memory_does_not_grow_with_the_sample_count() {
         }
     };
     feed(&mut rec, 0..1000);
-    let (live0, heap0) = (LIVE.load(Relaxed), rec.heap_bytes());
+    let (live0, heap0) = (live_bytes(), rec.heap_bytes());
     feed(&mut rec, 1000..1_001_000);
-    let (live1, heap1) = (LIVE.load(Relaxed), rec.heap_bytes());
+    let (live1, heap1) = (live_bytes(), rec.heap_bytes());
     assert!(!rec.failed());
     eprintln!("live heap {live0} → {live1} B, recorder {heap0} → {heap1} B");
     // The old logger: 16 B × 10⁶ = 16 MB more.

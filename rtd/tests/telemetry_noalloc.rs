@@ -4,52 +4,17 @@
 mod telemetry_common;
 
 use rtd::telemetry::{self, Event, EventKind, LoopState};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use telemetry_common::*;
 
-struct Counting;
-
-fn count() {
-    if WATCHED.with(|w| w.get()) {
-        ALLOCATIONS.with(|a| a.set(a.get() + 1));
-    }
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|a| a.get())
-}
-
-thread_local! {
-    static WATCHED: Cell<bool> = const { Cell::new(false) };
-    /// Allocations made by this thread while watched.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn rt_side_never_allocates() {
     let rig = RigGuard::new("noalloc");
     let (thread, mut rt) = telemetry::start(&config(&rig.0)).unwrap();
     let samples: Vec<_> = (0..3000).map(sample).collect();
-    WATCHED.with(|w| w.set(true));
+    counting_alloc::arm();
     let mut pushed = 0;
     for s in &samples {
         // Also past a full ring: the refusal path must not allocate either.
@@ -67,8 +32,13 @@ fn rt_side_never_allocates() {
     let mut last = sample(3000);
     last.state = LoopState::Safe as u8;
     let final_pushed = rt.push_sample(&last);
-    WATCHED.with(|w| w.set(false));
-    assert_eq!(allocations(), 0, "the RT side allocated");
+    counting_alloc::disarm();
+    assert_eq!(
+        counting_alloc::allocations(),
+        0,
+        "the RT side allocated; the first at {}",
+        counting_alloc::first_allocation()
+    );
     assert!(
         pushed >= 1023,
         "the ring took at least its capacity less the final sample's slot ({pushed})"
@@ -80,10 +50,5 @@ fn rt_side_never_allocates() {
 /// The allocator counts what it should (so the zero above means something).
 #[test]
 fn the_counter_sees_an_allocation() {
-    WATCHED.with(|w| w.set(true));
-    let before = allocations();
-    let v = std::hint::black_box(vec![1u8; 64]);
-    WATCHED.with(|w| w.set(false));
-    drop(v);
-    assert!(allocations() > before);
+    counting_alloc::assert_installed();
 }
