@@ -170,3 +170,106 @@ fn missing_noise_and_uncontrollable_model_are_clear_errors() {
         other => panic!("{other:?}"),
     }
 }
+
+/// `design linearize --json` writes the schema `design synth --model` reads: the rig's model at an
+/// operating point, synthesised from the file, has the discrete plant of the file's A and B and
+/// its C_c, whose rows the reader split into positions and velocities.
+#[test]
+fn linearize_json_is_a_model_that_synth_reads() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_design"))
+            .args(args)
+            .current_dir(&root)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "design {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let json = run(&[
+        "linearize",
+        "configs/rig1dof-horizontal.toml",
+        "--payload",
+        "0.1",
+        "--json",
+    ]);
+    let model = tmp("linearized.json", &json);
+    let bin = tmp("linearized.bin", "");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    // One noise variance per measurement, by its unit (pot, tacho, strain gauge).
+    let r_v: Vec<f64> = v["measurements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| match s["unit"].as_str() {
+            Some("rad") => 1e-7,
+            Some("rad/s") => 1e-5,
+            _ => 0.25,
+        })
+        .collect();
+    let design = DESIGN.replace("r_v = [1e-7, 1e-5, 0.25]", &format!("r_v = {r_v:?}"));
+    run(&[
+        "synth",
+        "--model",
+        model.to_str().unwrap(),
+        "--design",
+        tmp("linearized.toml", &design).to_str().unwrap(),
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
+    let a = ctl::load(&bin).unwrap();
+    let m = |key: &str| {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v[key].clone()).unwrap();
+        DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    };
+    let (ac, bc, cc) = (m("a"), m("b"), m("c_c"));
+    let n = ac.nrows();
+    let (ad, bd) = design::lti::c2d(&ac, &bc, a.ts).unwrap();
+    let p = &a.points[0];
+    let (pa, pb, pc) = (mat(&p.a_d), mat(&p.b_d), mat(&p.c_c));
+    assert!((pa.view((0, 0), (n, n)) - &ad).amax() <= 1e-12);
+    assert!((pb.rows(0, n) - &bd).amax() <= 1e-12);
+    assert_eq!(pc.view((0, 0), (cc.nrows(), n)), cc);
+    let states: Vec<String> = serde_json::from_value(v["states"].clone()).unwrap();
+    assert_eq!(a.states[..n], states[..]);
+    assert_eq!(a.measurements.len(), m("c_m").nrows());
+}
+
+#[test]
+fn controlled_rows_as_c_c_must_be_whole_and_not_given_twice() {
+    let design = Design::parse(DESIGN, "design.toml").unwrap();
+    let with_cc = |extra: &str| {
+        SS.replace(
+            r#""c_p": [[1,0.4,0,0]],
+  "c_v": [[0,0,1,0.4]],"#,
+            extra,
+        )
+    };
+    let split = tmp(
+        "cc.json",
+        &with_cc(r#""c_c": [[1,0.4,0,0],[0,0,1,0.4]], "controlled": ["tip", "dtip"],"#),
+    );
+    let whole = synth_model(&tmp("ss-whole.json", SS), &design).unwrap();
+    let from_cc = synth_model(&split, &design).unwrap();
+    assert_eq!(from_cc.artifact.points, whole.artifact.points);
+    for (name, extra, needle) in [
+        (
+            "odd.json",
+            r#""c_c": [[1,0.4,0,0]],"#,
+            "even number of rows",
+        ),
+        (
+            "twice.json",
+            r#""c_p": [[1,0.4,0,0]], "c_v": [[0,0,1,0.4]], "c_c": [[1,0.4,0,0],[0,0,1,0.4]],"#,
+            "either c_p and c_v, or c_c",
+        ),
+        ("none.json", "", "either c_p and c_v, or c_c"),
+    ] {
+        let err = synth_model(&tmp(name, &with_cc(extra)), &design).unwrap_err();
+        assert!(err.to_string().contains(needle), "{name}: {err}");
+    }
+}

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(
     after_help = "Example:\n  design linearize configs/rig2dof-vertical.toml --theta1 0.3 --theta2 -0.5 --payload 0.1 --json\n\n\
-JSON keys: states, inputs, measurements, controlled (name and unit), a, b, c_m, c_c (row-major), x0, u0, \
-y0, operating_point, static_load (vertical rigs: holding currents and gauges at rest, see `design modes \
+JSON keys: continuous, states, inputs, measurements, controlled (name and unit), a, b, c_m, c_c (row-major), \
+x0, u0, y0, operating_point, static_load (vertical rigs: holding currents and gauges at rest, see `design modes \
 --help`; null otherwise). Angles in rad from the horizontal (+x); θ_b2 relative to link 1's tip."
 )]
 pub struct LinearizeArgs {
@@ -44,7 +44,9 @@ pub fn report(args: &LinearizeArgs) -> Result<String, ModelError> {
             .collect::<Vec<_>>()
     };
     if args.json {
+        // The schema `design synth --model` reads (design/src/synth/source.rs).
         let v = json!({
+            "continuous": true,
             "rig": rig.name,
             "digest": rig.digest,
             "operating_point": { "theta": op.theta, "payload": op.payload },

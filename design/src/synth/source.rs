@@ -10,6 +10,12 @@
 //! Optional keys: `inputs` (names), `x0`, `u0`, `y0` (operating point, default 0),
 //! `joint_angle_measurement` (default: the measurement row closest to each `c_p` row).
 //! Measurements and inputs may be names or `{"name": …, "unit": …}`.
+//!
+//! This is also what `design linearize --json` writes, so that its output is a model `design
+//! synth --model` reads: the controlled outputs may come as one `c_c` (positions, then
+//! velocities: `c_p` over `c_v`) with their `controlled` names, and the keys that describe where
+//! the model came from (`rig`, `digest`, `operating_point`, `static_load`) are accepted and not
+//! used.
 
 use super::SynthError;
 use super::point::PlantPoint;
@@ -44,8 +50,10 @@ struct RawSs {
     a: Vec<Vec<f64>>,
     b: Vec<Vec<f64>>,
     c_m: Vec<Vec<f64>>,
-    c_p: Vec<Vec<f64>>,
-    c_v: Vec<Vec<f64>>,
+    c_p: Option<Vec<Vec<f64>>>,
+    c_v: Option<Vec<Vec<f64>>>,
+    c_c: Option<Vec<Vec<f64>>>,
+    controlled: Option<Vec<RawSignal>>,
     states: Vec<String>,
     measurements: Vec<RawSignal>,
     inputs: Option<Vec<RawSignal>>,
@@ -53,6 +61,53 @@ struct RawSs {
     u0: Option<Vec<f64>>,
     y0: Option<Vec<f64>>,
     joint_angle_measurement: Option<Vec<usize>>,
+    // Provenance written by `design linearize --json`: accepted, not used.
+    #[allow(dead_code)]
+    rig: Option<serde_json::Value>,
+    #[allow(dead_code)]
+    digest: Option<serde_json::Value>,
+    #[allow(dead_code)]
+    operating_point: Option<serde_json::Value>,
+    #[allow(dead_code)]
+    static_load: Option<serde_json::Value>,
+}
+
+/// Rows of a matrix as the JSON gives them.
+type Rows = Vec<Vec<f64>>;
+
+/// The controlled outputs' rows: `c_p` and `c_v`, or one `c_c` split into its halves.
+fn controlled_rows(path: &str, raw: &mut RawSs) -> Result<(Rows, Rows), SynthError> {
+    match (raw.c_p.take(), raw.c_v.take(), raw.c_c.take()) {
+        (Some(p), Some(v), None) => Ok((p, v)),
+        (None, None, Some(mut cc)) => {
+            if cc.len() % 2 != 0 {
+                return Err(SynthError::field(
+                    path,
+                    "c_c",
+                    format!("{} rows", cc.len()),
+                    "an even number of rows: the positions, then their velocities",
+                ));
+            }
+            if let Some(names) = &raw.controlled
+                && names.len() != cc.len()
+            {
+                return Err(SynthError::field(
+                    path,
+                    "controlled",
+                    format!("{} names", names.len()),
+                    format!("{} (one per row of c_c)", cc.len()),
+                ));
+            }
+            let v = cc.split_off(cc.len() / 2);
+            Ok((cc, v))
+        }
+        _ => Err(SynthError::field(
+            path,
+            "c_p, c_v, c_c",
+            "missing or given twice",
+            "either c_p and c_v, or c_c (c_p over c_v)",
+        )),
+    }
 }
 
 /// A user's state-space model, validated.
@@ -149,7 +204,7 @@ impl UserModel {
     /// Validates the JSON text of a model; `path` names it in messages.
     pub fn parse(text: &str, path: &str, name: &str) -> Result<UserModel, SynthError> {
         // serde_json's message quotes a string value it did not expect: cut short.
-        let raw: RawSs = serde_json::from_str(text).map_err(|e| SynthError::Parse {
+        let mut raw: RawSs = serde_json::from_str(text).map_err(|e| SynthError::Parse {
             path: path.into(),
             message: model::files::cut(&e.to_string(), model::files::TOML_MESSAGE_CHARS)
                 .into_owned(),
@@ -184,7 +239,8 @@ impl UserModel {
                 "at least one measurement",
             ));
         }
-        let c = raw.c_p.len();
+        let (raw_c_p, raw_c_v) = controlled_rows(path, &mut raw)?;
+        let c = raw_c_p.len();
         if c == 0 {
             return Err(SynthError::field(
                 path,
@@ -193,8 +249,8 @@ impl UserModel {
                 "at least one controlled position",
             ));
         }
-        let c_p = matrix(path, "c_p", &raw.c_p, c, Some(n))?;
-        let c_v = matrix(path, "c_v", &raw.c_v, c, Some(n))?;
+        let c_p = matrix(path, "c_p", &raw_c_p, c, Some(n))?;
+        let c_v = matrix(path, "c_v", &raw_c_v, c, Some(n))?;
         if raw.states.len() != n {
             return Err(SynthError::field(
                 path,
