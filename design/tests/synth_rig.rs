@@ -83,15 +83,49 @@ fn inspect_json_has_exactly_the_documented_keys() {
         keys(&v),
         [
             "axes",
+            "config_digest",
+            "controlled",
             "format_version",
+            "inputs",
+            "integral",
+            "joint_angle_measurement",
             "limits",
+            "measurements",
             "points",
             "rig",
             "rig_digest",
+            "states",
+            "tool_version",
             "ts",
             "worst_rho"
         ]
     );
+    // The names the text shows, in the artifact's order.
+    let a = &s.artifact;
+    let names: Vec<String> = serde_json::from_value(v["states"].clone()).unwrap();
+    assert_eq!(names, a.states);
+    for (key, signals) in [
+        ("inputs", &a.inputs),
+        ("measurements", &a.measurements),
+        ("controlled", &a.controlled),
+    ] {
+        let got: Vec<(String, String)> = v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| {
+                (
+                    s["name"].as_str().unwrap().into(),
+                    s["unit"].as_str().unwrap().into(),
+                )
+            })
+            .collect();
+        let want: Vec<(String, String)> = signals
+            .iter()
+            .map(|s| (s.name.clone(), s.unit.clone()))
+            .collect();
+        assert_eq!(got, want, "{key}");
+    }
     let p = &v["points"][2];
     assert_eq!(
         keys(p),
@@ -127,4 +161,26 @@ fn grid_outside_the_rig_is_an_error_naming_the_axis() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("theta_b2"), "{e}");
+}
+
+/// A period that cannot see the rig's bending modes is synthesised with a note naming each mode
+/// above the Nyquist frequency; the shipped period gets none.
+#[test]
+fn a_period_blind_to_the_modes_is_noted() {
+    let text = std::fs::read_to_string(configs("design-1dof.toml")).unwrap();
+    let slow = Design::parse(&text.replace("ts = 0.001", "ts = 0.1"), "design-1dof.toml").unwrap();
+    let s = synth_rig(&configs("rig1dof-horizontal.toml"), &slow).unwrap();
+    let above: Vec<&String> = s
+        .notes
+        .iter()
+        .filter(|n| n.contains("above the Nyquist frequency 5.000 Hz of ts = 0.1 s"))
+        .collect();
+    assert!(!above.is_empty(), "{:?}", s.notes);
+    let shipped = Design::load(&configs("design-1dof.toml")).unwrap();
+    let s = synth_rig(&configs("rig1dof-horizontal.toml"), &shipped).unwrap();
+    assert!(
+        s.notes.iter().all(|n| !n.contains("Nyquist")),
+        "{:?}",
+        s.notes
+    );
 }

@@ -14,7 +14,8 @@ design inspect ctl.bin --rig configs/rig1dof-horizontal.toml   # would rtd run i
 The artifact is verified as rtd verifies it: the closed-loop spectral radius of every grid point \
 and midpoint is recomputed from its own matrices (and with --rig, it is bound to the rig file: \
 name, physics digest, signals, envelope); a refused artifact exits 2 with the reason.\n\n\
-JSON keys: format_version, ts, rig, rig_digest, axes [{name, grid}], worst_rho, \
+JSON keys: format_version, ts, rig, rig_digest, config_digest, tool_version, integral, states, \
+inputs, measurements, controlled [{name, unit}], joint_angle_measurement, axes [{name, grid}], worst_rho, \
 recomputed {grid_rho, midpoint_rho, checked}, limits, points [{at {axis: value}, \
 a_d, b_d, c_m, c_c, k_est, k_c, k_z, x0, u0, rho}] (matrices row-major)."
 )]
@@ -104,11 +105,24 @@ pub fn to_json(a: &Artifact) -> Value {
             })
         })
         .collect();
+    let signals = |v: &[ctl::Signal]| -> Vec<Value> {
+        v.iter()
+            .map(|s| json!({ "name": s.name, "unit": s.unit }))
+            .collect()
+    };
     json!({
         "format_version": ctl::FORMAT_VERSION,
         "ts": a.ts,
         "rig": a.provenance.rig,
         "rig_digest": a.provenance.rig_digest,
+        "config_digest": a.provenance.config_digest,
+        "tool_version": a.provenance.tool_version,
+        "integral": a.integral,
+        "states": a.states,
+        "inputs": signals(&a.inputs),
+        "measurements": signals(&a.measurements),
+        "controlled": signals(&a.controlled),
+        "joint_angle_measurement": a.joint_angle_measurement,
         "axes": axes,
         "worst_rho": a.worst_rho,
         "limits": {

@@ -22,6 +22,7 @@ pub mod payload;
 pub mod point;
 pub mod reduced;
 pub mod rig;
+pub mod sampling;
 pub mod schedule;
 pub mod source;
 mod to_artifact;
@@ -201,6 +202,9 @@ pub fn synth_model(model_path: &std::path::Path, design: &Design) -> Result<Synt
     let m = plant.b_d.ncols();
     let p = plant.c_m.nrows();
     let mut notes = Vec::new();
+    if model.continuous {
+        notes.extend(sampling::unresolved_modes(&model.a, design.ts, &path));
+    }
     if design.axes.is_some() {
         notes.push(format!(
             "{}: [schedule] ignored: a --model design has one grid point",

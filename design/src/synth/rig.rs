@@ -316,6 +316,11 @@ pub fn synth_rig_reduced(
         }
     };
     s.artifact.payload_estimator = estimator;
+    s.notes.extend(super::sampling::unresolved_modes(
+        &probe.a,
+        ts,
+        &rig_path.display().to_string(),
+    ));
     // The daemon's own checks, so that design never writes what rtd would refuse.
     ctl::verify::verify(&s.artifact, Some(&rig), ctl::verify::Override::default()).map_err(
         |e| {
