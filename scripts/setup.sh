@@ -10,6 +10,7 @@ packages=(
   systemd         # systemd-analyze verifies the units
   fonts-dejavu-core  # the font the PNG plots are drawn with
   python3-pip
+  jq              # the --help examples pipe JSON through it (design/tests/help_examples.rs)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -25,9 +25,10 @@ pub enum Which {
     design example payload --controller ctl.bin --duration 4 -o docs/figures/payload-estimate.png")]
 pub struct ExampleArgs {
     pub which: Which,
-    /// The 1DOF rig description.
-    #[arg(default_value = "configs/rig1dof-horizontal.toml")]
-    pub rig: PathBuf,
+    /// The 1DOF rig description [default: configs/rig1dof-horizontal.toml, looked for in the
+    /// working directory, then $FLEXARM_CONFIGS, then beside the `design` binary (an installed
+    /// `share/flexarm/configs` or the repository of a cargo build)].
+    pub rig: Option<PathBuf>,
     /// Position gain of the P loop around the tacho loop, V/rad.
     #[arg(long, default_value_t = 8.0)]
     pub kp: f64,
@@ -62,8 +63,42 @@ pub fn run(args: ExampleArgs) -> ExitCode {
     }
 }
 
+/// The shipped 1DOF rig when none is given: the first of the places `rig`'s help names that
+/// holds it, or an error listing where it looked.
+fn default_rig() -> Result<PathBuf, String> {
+    const FILE: &str = "rig1dof-horizontal.toml";
+    let mut places = vec![PathBuf::from("configs")];
+    if let Some(dir) = std::env::var_os("FLEXARM_CONFIGS") {
+        places.push(PathBuf::from(dir));
+    }
+    if let Some(bin) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(PathBuf::from))
+    {
+        places.push(bin.join("../share/flexarm/configs"));
+        // target/<profile>/design in a cargo build of the repository.
+        places.push(bin.join("../../configs"));
+    }
+    places
+        .iter()
+        .map(|dir| dir.join(FILE))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            let looked: Vec<String> = places.iter().map(|p| p.display().to_string()).collect();
+            format!(
+                "no rig given and {FILE} is in none of {}: name the rig file \
+                 (design example servo path/to/rig.toml -o fig.png) or set FLEXARM_CONFIGS",
+                looked.join(", ")
+            )
+        })
+}
+
 fn example(args: &ExampleArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let rig = model::load_rig(&args.rig)?;
+    let rig_path = match &args.rig {
+        Some(p) => p.clone(),
+        None => default_rig()?,
+    };
+    let rig = model::load_rig(&rig_path)?;
     if let Which::Payload = args.which {
         let path = args
             .controller
@@ -77,7 +112,7 @@ fn example(args: &ExampleArgs) -> Result<(), Box<dyn std::error::Error>> {
     if rig.n_joints() != 1 {
         return Err(format!(
             "{}: the examples need a 1DOF rig, {} has {} joints",
-            args.rig.display(),
+            rig_path.display(),
             rig.name,
             rig.n_joints()
         )

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(
     after_help = "Examples:\n  design plot sim.csv exp.csv -o compare.svg\n  \
-    design plot run.csv -o run.png --signals tip,ref,u_motor1"
+    design plot run.csv -o run.png --signals tip,ref,u_u1"
 )]
 pub struct PlotArgs {
     /// Run files to overlay.

@@ -1,0 +1,211 @@
+//! Every example in `design --help` and in each subcommand's `--help` runs. The examples are the
+//! lines of an "Example:" / "Examples:" block that start with `design `; each runs under `sh` in
+//! a scratch directory that holds what the examples name (`configs/`, a `ctl.bin`, a `run.csv`,
+//! `ss.json`), with this build's `design` first on PATH, and must exit 0.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn design() -> &'static str {
+    env!("CARGO_BIN_EXE_design")
+}
+
+fn help(args: &[&str]) -> String {
+    let out = Command::new(design())
+        .args(args)
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "design {args:?} --help failed");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The subcommands `design --help` lists.
+fn subcommands() -> Vec<String> {
+    let text = help(&[]);
+    let list = text
+        .split("Commands:\n")
+        .nth(1)
+        .expect("design --help lists its commands");
+    list.lines()
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .map(String::from)
+        .collect()
+}
+
+/// The example command lines of one help text (continuation lines joined).
+fn examples(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_block = false;
+    let mut pending = String::new();
+    for line in text.lines() {
+        let head = line.trim_start();
+        if head.starts_with("Example") && head.ends_with(':') {
+            in_block = true;
+            continue;
+        }
+        if !in_block {
+            continue;
+        }
+        if !pending.is_empty() {
+            pending.push(' ');
+            pending.push_str(head.trim_end_matches('\\').trim());
+            if !line.ends_with('\\') {
+                out.push(std::mem::take(&mut pending));
+            }
+            continue;
+        }
+        if head.is_empty() {
+            in_block = false;
+        } else if head.starts_with("design ") {
+            if line.ends_with('\\') {
+                pending = head.trim_end_matches('\\').trim().to_string();
+            } else {
+                out.push(head.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// Removed when the test ends, passed or failed.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A scratch directory with the repository's configs and the files the examples read.
+fn sandbox() -> Scratch {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = std::env::temp_dir().join(format!("design-help-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch(dir.clone());
+    // `design example` regenerates the repository's figures into docs/figures/.
+    std::fs::create_dir_all(dir.join("docs/figures")).unwrap();
+    std::os::unix::fs::symlink(
+        root.join("configs").canonicalize().unwrap(),
+        dir.join("configs"),
+    )
+    .unwrap();
+    for prep in [
+        "design synth configs/rig1dof-horizontal.toml --design configs/design-1dof.toml -o ctl.bin",
+        "design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --reference \"seq:hold;r2r:0.5,0.55@0.5;r2r:0,0.55@3\" --duration 6 -o run.csv",
+        "cp run.csv sim.csv && cp run.csv exp.csv",
+        "design linearize configs/rig1dof-horizontal.toml --json > ss.json",
+    ] {
+        sh(&dir, prep);
+    }
+    std::fs::write(dir.join("my-design.toml"), own_design(&dir)).unwrap();
+    scratch
+}
+
+/// A user's design file for `ss.json`: the shipped 1DOF design with a measurement noise
+/// variance for each of the model's measurements (a model has no rig to take them from).
+fn own_design(dir: &Path) -> String {
+    let ss: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ss.json")).unwrap()).unwrap();
+    let r_v: Vec<f64> = ss["measurements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| match m["unit"].as_str() {
+            Some("rad") => 1e-7,
+            Some("rad/s") => 1e-5,
+            _ => 0.25,
+        })
+        .collect();
+    let shipped = std::fs::read_to_string(dir.join("configs/design-1dof.toml")).unwrap();
+    shipped.replace("[noise]\n", &format!("[noise]\nr_v = {r_v:?}\n"))
+}
+
+fn sh(dir: &Path, line: &str) {
+    let bin = Path::new(design()).parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = Command::new("sh")
+        .args(["-c", &format!("set -e; {line}")])
+        .current_dir(dir)
+        .env("PATH", path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "`{line}` failed ({}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_example_parser_joins_continuations_and_stops_at_a_blank_line() {
+    let text = "Usage: x\n\nExamples:\n  design a b \\\n      --c d\n  design e   # why\n\nJSON keys: design f\n";
+    assert_eq!(examples(text), ["design a b --c d", "design e   # why"]);
+}
+
+#[test]
+fn every_help_example_runs() {
+    let scratch = sandbox();
+    let dir = &scratch.0;
+    let mut ran = Vec::new();
+    let mut texts = vec![help(&[])];
+    for sub in subcommands() {
+        texts.push(help(&[&sub]));
+    }
+    for text in &texts {
+        for line in examples(text) {
+            sh(dir, &line);
+            ran.push(line);
+        }
+    }
+    assert!(
+        ran.len() >= 12,
+        "only {} examples found: {ran:#?}",
+        ran.len()
+    );
+}
+
+/// `design example` without a rig finds the shipped one from any directory (here: beside the
+/// binary of this cargo build), and says where it looked when it cannot.
+#[test]
+fn the_example_finds_its_rig_outside_the_repository() {
+    let dir = std::env::temp_dir().join(format!("design-example-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch(dir.clone());
+    let out = Command::new(design())
+        .args(["example", "servo", "--duration", "0.5", "-o", "servo.svg"])
+        .current_dir(&scratch.0)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("servo.svg").metadata().unwrap().len() > 1000);
+    // A copy of the binary with no configs anywhere near it.
+    let lone = dir.join("bin/design");
+    std::fs::create_dir_all(lone.parent().unwrap()).unwrap();
+    std::fs::copy(design(), &lone).unwrap();
+    let out = Command::new(&lone)
+        .args(["example", "servo", "-o", "servo.svg"])
+        .current_dir(&scratch.0)
+        .env_remove("FLEXARM_CONFIGS")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("rig1dof-horizontal.toml is in none of configs, ")
+            && err.contains("FLEXARM_CONFIGS"),
+        "{err}"
+    );
+}
