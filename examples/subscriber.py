@@ -6,14 +6,13 @@
 
 Prints one line per sample (seq, time, state, first measurements and inputs) and, at the end,
 a summary; with --json a single JSON object instead. Samples lost by this subscriber show as
-gaps in seq. The layout mirrors include/flexarm_telemetry.h (docs/telemetry.md); the daemon
+gaps in seq. The layout is python/flexarm/wire.py, generated like include/flexarm_telemetry.h (docs/telemetry.md); the daemon
 creates the service, this script only opens it, waiting up to --timeout seconds for it.
 It looks for the daemon's iceoryx2 files where the daemon keeps them: --iceoryx2-root, else
 $FLEXARM_IOX2_ROOT (the systemd units set /run/flexarm/iceoryx2), else iceoryx2's default.
 """
 
 import argparse
-import ctypes
 import json
 import os
 import sys
@@ -21,67 +20,35 @@ import time
 
 import iceoryx2 as iox2
 
-MAX_Y, MAX_U, MAX_X, MAX_J, MAX_S = 16, 4, 64, 2, 3
-SAMPLE_VERSION = 1
-STATES = ["idle", "armed", "running", "stopping", "safe", "fault"]
+# The wire types come from the flexarm package (python/flexarm/wire.py, generated from the Rust
+# structs); an installed package wins, else the repository's copy beside this script.
+try:
+    from flexarm import wire
+except ImportError:
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+    from flexarm import wire
 
 
-class Sample(ctypes.Structure):
-    """flexarm_sample: iceoryx2 type FlexarmTelemetryV1, 816 bytes."""
-
-    _fields_ = [
-        ("version", ctypes.c_uint32),
-        ("compute_ns", ctypes.c_uint32),
-        ("seq", ctypes.c_uint64),
-        ("t_ns", ctypes.c_uint64),
-        ("wakeup_latency_ns", ctypes.c_int64),
-        ("overruns", ctypes.c_uint64),
-        ("fault", ctypes.c_uint32),
-        ("state", ctypes.c_uint8),
-        ("n_y", ctypes.c_uint8),
-        ("n_u", ctypes.c_uint8),
-        ("n_x", ctypes.c_uint8),
-        ("n_j", ctypes.c_uint8),
-        ("n_s", ctypes.c_uint8),
-        ("_pad", ctypes.c_uint8 * 6),
-        ("reference", ctypes.c_double * MAX_J),
-        ("y", ctypes.c_double * MAX_Y),
-        ("u", ctypes.c_double * MAX_U),
-        ("x_hat", ctypes.c_double * MAX_X),
-        ("y_c", ctypes.c_double * (2 * MAX_J)),
-        ("sched", ctypes.c_double * MAX_S),
-        ("payload_est", ctypes.c_double),
-        ("payload_conf", ctypes.c_double),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        """The iceoryx2 type name the daemon publishes under."""
-        return "FlexarmTelemetryV1"
-
-    def decode(self) -> dict:
-        """The meaningful entries as plain Python values."""
-        n_j = min(self.n_j, MAX_J)
-        return {
-            "version": self.version,
-            "seq": self.seq,
-            "t": self.t_ns / 1e9,
-            "state": STATES[self.state] if self.state < len(STATES) else self.state,
-            "fault": self.fault,
-            "wakeup_latency_ns": self.wakeup_latency_ns,
-            "compute_ns": self.compute_ns,
-            "reference": list(self.reference[:n_j]),
-            "y": list(self.y[: min(self.n_y, MAX_Y)]),
-            "u": list(self.u[: min(self.n_u, MAX_U)]),
-            "x_hat": list(self.x_hat[: min(self.n_x, MAX_X)]),
-            "y_c": list(self.y_c[: 2 * n_j]),
-            "sched": list(self.sched[: min(self.n_s, MAX_S)]),
-            "payload_est": self.payload_est,
-            "payload_conf": self.payload_conf,
-        }
-
-
-assert ctypes.sizeof(Sample) == 816 and ctypes.alignment(Sample) == 8
+def decode(s: "wire.Sample") -> dict:
+    """The meaningful entries of a sample as plain Python values."""
+    n_j = min(s.n_j, wire.MAX_J)
+    return {
+        "version": s.version,
+        "seq": s.seq,
+        "t": s.t_ns / 1e9,
+        "state": wire.STATE.get(s.state, s.state),
+        "fault": s.fault,
+        "wakeup_latency_ns": s.wakeup_latency_ns,
+        "compute_ns": s.compute_ns,
+        "reference": list(s.reference[:n_j]),
+        "y": list(s.y[: min(s.n_y, wire.MAX_Y)]),
+        "u": list(s.u[: min(s.n_u, wire.MAX_U)]),
+        "x_hat": list(s.x_hat[: min(s.n_x, wire.MAX_X)]),
+        "y_c": list(s.y_c[: 2 * n_j]),
+        "sched": list(s.sched[: min(s.n_s, wire.MAX_S)]),
+        "payload_est": s.payload_est,
+        "payload_conf": s.payload_conf,
+    }
 
 
 def open_service(node, rig: str, timeout: float):
@@ -90,7 +57,7 @@ def open_service(node, rig: str, timeout: float):
     deadline = time.monotonic() + timeout
     while True:
         try:
-            return node.service_builder(name).publish_subscribe(Sample).open()
+            return node.service_builder(name).publish_subscribe(wire.Sample).open()
         except Exception as e:  # the service does not exist yet
             if time.monotonic() > deadline:
                 raise SystemExit(f"subscriber.py: flexarm/{rig}/telemetry not available after {timeout} s: {e}")
@@ -133,7 +100,7 @@ def main() -> int:
                 node.wait(iox2.Duration.from_millis(1))
                 continue
             s = sample.payload().contents
-            d = s.decode()
+            d = decode(s)
             if last is not None and s.seq > last + 1:
                 lost += s.seq - last - 1
             first = s.seq if first is None else first

@@ -22,6 +22,9 @@ else
   cargo test --workspace --features rtd/comedi --no-fail-fast
 fi
 
+echo "== python package (python/flexarm; its Rust-side checks are in design/tests/handoff.rs)"
+PYTHONPATH=python python3 -m unittest discover -s python/tests
+
 echo "== doc tests (nextest does not run them)"
 cargo test --workspace --doc --features rtd/comedi
 

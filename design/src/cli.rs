@@ -19,6 +19,8 @@ enum Command {
     Linearize(cmd::linearize::LinearizeArgs),
     /// Metrics of a run and the pass/fail table against design goals (exit 1 if one fails).
     Evaluate(cmd::evaluate::EvaluateArgs),
+    /// A run file in another tool's format (`.mat` for MATLAB and Octave).
+    Export(cmd::export::ExportArgs),
     /// Overlay the time responses of runs in one figure (SVG or PNG).
     Plot(cmd::plot::PlotArgs),
     /// LQG synthesis over the gain schedule, stability certificate, and ctl.bin.
@@ -53,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Modes(a) => cmd::modes::run(a),
         Command::Linearize(a) => cmd::linearize::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),
+        Command::Export(a) => cmd::export::run(a),
         Command::Plot(a) => cmd::plot::run(a),
         Command::Synth(a) => cmd::synth::run(a),
         Command::Inspect(a) => cmd::inspect::run(a),

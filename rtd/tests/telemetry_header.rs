@@ -64,6 +64,49 @@ fn checked_in_header_is_the_generated_one() {
 }
 
 #[test]
+fn checked_in_python_types_are_the_generated_ones() {
+    let path = root().join("python/flexarm/wire.py");
+    let generated = rtd::telemetry::python_types::python_module();
+    if bless() {
+        std::fs::write(&path, &generated).unwrap();
+    }
+    let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        on_disk == generated,
+        "{} is stale: run FLEXARM_BLESS=1 cargo test -p rtd --test telemetry_header",
+        path.display()
+    );
+}
+
+/// Python's ctypes lays the structures out as Rust does: the module's own size, alignment and
+/// offset assertions run on import, and the sizes it reports are Rust's.
+#[test]
+fn python_types_have_the_rust_layout() {
+    let out = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import ctypes, flexarm.wire as w; \
+             print(*(ctypes.sizeof(c) for c in (w.Sample, w.Event, w.Command, w.CsvHeader)))",
+        ])
+        .env("PYTHONPATH", root().join("python"))
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sizes = [
+        std::mem::size_of::<rtd::telemetry::Sample>(),
+        std::mem::size_of::<rtd::telemetry::Event>(),
+        std::mem::size_of::<rtd::telemetry::Command>(),
+        std::mem::size_of::<rtd::telemetry::services::SchemaText>(),
+    ];
+    let want: Vec<String> = sizes.iter().map(|s| s.to_string()).collect();
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), want.join(" "));
+}
+
+#[test]
 fn docs_layout_tables_are_the_generated_ones() {
     let path = root().join("docs/telemetry.md");
     let doc = std::fs::read_to_string(&path).unwrap();

@@ -1,5 +1,6 @@
-//! The byte layout of the wire types, as data: the source of `include/flexarm_telemetry.h` and
-//! of the layout tables in `docs/telemetry.md`.
+//! The byte layout of the wire types, as data: the source of `include/flexarm_telemetry.h`, of
+//! `python/flexarm/wire.py` ([`super::python_types`]) and of the layout tables in
+//! `docs/telemetry.md`.
 //!
 //! Offsets come from `core::mem::offset_of!` on the real structs, so the generated header cannot
 //! drift from the Rust definition; the tests `telemetry_header` regenerate both files and fail
@@ -262,9 +263,24 @@ fn screaming(camel: &str) -> String {
 }
 
 /// A C enum: its name, the prefix of its constants, and (constant, code) pairs.
-type CEnum = (&'static str, &'static str, Vec<(String, u32)>);
+pub(super) type CEnum = (&'static str, &'static str, Vec<(String, u32)>);
 
-fn enums() -> Vec<CEnum> {
+/// The wire format's constants, with their C names.
+pub(super) fn constants() -> [(&'static str, usize); 9] {
+    [
+        ("FLEXARM_SAMPLE_VERSION", SAMPLE_VERSION as usize),
+        ("FLEXARM_MAX_Y", MAX_Y),
+        ("FLEXARM_MAX_U", MAX_U),
+        ("FLEXARM_MAX_X", MAX_X),
+        ("FLEXARM_MAX_J", MAX_J),
+        ("FLEXARM_MAX_S", MAX_S),
+        ("FLEXARM_REASON_LEN", REASON_LEN),
+        ("FLEXARM_N_ARGS", N_ARGS),
+        ("FLEXARM_CSV_HEADER_LEN", SCHEMA_TEXT_LEN),
+    ]
+}
+
+pub(super) fn enums() -> Vec<CEnum> {
     let states = (0..=255u8)
         .filter_map(LoopState::from_code)
         .map(|s| (screaming(&format!("{s:?}")), s as u32))
@@ -310,17 +326,7 @@ pub fn c_header() -> String {
         w,
         "#ifdef __cplusplus\n#define FLEXARM_STATIC_ASSERT static_assert\n#define FLEXARM_ALIGNOF alignof\n#else\n#define FLEXARM_STATIC_ASSERT _Static_assert\n#define FLEXARM_ALIGNOF _Alignof\n#endif\n"
     );
-    for (name, v) in [
-        ("FLEXARM_SAMPLE_VERSION", SAMPLE_VERSION as usize),
-        ("FLEXARM_MAX_Y", MAX_Y),
-        ("FLEXARM_MAX_U", MAX_U),
-        ("FLEXARM_MAX_X", MAX_X),
-        ("FLEXARM_MAX_J", MAX_J),
-        ("FLEXARM_MAX_S", MAX_S),
-        ("FLEXARM_REASON_LEN", REASON_LEN),
-        ("FLEXARM_N_ARGS", N_ARGS),
-        ("FLEXARM_CSV_HEADER_LEN", SCHEMA_TEXT_LEN),
-    ] {
+    for (name, v) in constants() {
         let _ = writeln!(w, "#define {name} {v}");
     }
     let _ = writeln!(w);

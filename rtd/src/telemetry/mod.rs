@@ -27,6 +27,7 @@ pub mod bins;
 pub mod layout;
 pub mod logger;
 pub mod publisher;
+pub mod python_types;
 pub mod ring;
 pub mod root;
 pub mod sample;
