@@ -266,7 +266,9 @@ pub fn period_ns(ts: f64) -> u64 {
 
 /// The controller time of a sample `elapsed_ns` after the start, s. The daemon passes the
 /// distance of the deadline from the first one; the simulator passes k·[`period_ns`], so both
-/// hand the reference the very same `t`.
+/// hand the reference the very same `t`. Divided, not multiplied by 1e-9 (which is not a
+/// double): the quotient is the double nearest to the decimal time, so 9 ms is `0.009` in a run
+/// file, as `rtd-log` writes the sample's `t_ns / 1e9`, and not `0.009000000000000001`.
 pub fn controller_time(elapsed_ns: u64) -> f64 {
-    elapsed_ns as f64 * 1e-9
+    elapsed_ns as f64 / 1e9
 }

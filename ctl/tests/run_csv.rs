@@ -181,3 +181,19 @@ fn a_last_row_without_its_newline_is_left_out_and_named() {
     let run = Run::parse_whole_rows(h, "h.csv").unwrap();
     assert_eq!((run.len(), run.cut), (0, None));
 }
+
+/// The controller time of every 1 ms sample of a day is the double nearest to its decimal
+/// value, so run files carry `0.009`, not `0.009000000000000001` (and a simulated run's `t`
+/// equals rtd-log's `t_ns / 1e9`).
+#[test]
+fn controller_time_is_the_nearest_double_to_the_decimal_time() {
+    for k in (0..86_400_000u64).step_by(997) {
+        let t = ctl::runner::controller_time(k * 1_000_000);
+        let decimal: f64 = format!("{}.{:03}", k / 1000, k % 1000).parse().unwrap();
+        assert_eq!(t, decimal, "sample {k}");
+        assert!(
+            t.to_string().len() <= (k / 1000).to_string().len() + 4,
+            "{t}"
+        );
+    }
+}

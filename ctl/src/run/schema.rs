@@ -59,6 +59,18 @@ pub(crate) const PREFIX_STATE: &str = "xhat_";
 pub(crate) const PREFIX_CONTROLLED: &str = "yc_";
 pub(crate) const PREFIX_SCHED: &str = "sched_";
 
+/// The unit of an estimated state: the arm's coordinates and rates by their names
+/// ([`model::arm::state_unit`]), an input disturbance `d_<input>` in the input's unit, anything
+/// else (a user's own model) dimensionless.
+fn state_unit(name: &str, inputs: &[Signal]) -> String {
+    if let Some(u) = model::arm::state_unit(name) {
+        return u;
+    }
+    name.strip_prefix("d_")
+        .and_then(|i| inputs.iter().find(|s| s.name == i))
+        .map_or_else(|| "1".into(), |s| s.unit.clone())
+}
+
 impl RunSchema {
     /// How many values each group of a row holds, in [`super::RunRow::groups`]' order.
     pub fn row_group_lens(&self) -> [usize; 8] {
@@ -90,7 +102,7 @@ impl RunSchema {
                 .iter()
                 .map(|s| Signal {
                     name: s.clone(),
-                    unit: "1".into(),
+                    unit: state_unit(s, &a.inputs),
                 })
                 .collect(),
             controlled: a.controlled.clone(),

@@ -12,7 +12,7 @@ use model::Rig;
 /// reference of every joint (`unshaped_tip1 [rad]`), and the plant's truth: the true tip angle
 /// of every joint (`true_tip1 [rad]`, the controlled output's definition θ_bj + w_j(L_j)/L_j,
 /// the tip seen from the joint) followed by the plant's flexible coordinates in the order of z
-/// (`true_q1_1 [1]`, …; a plant with more modes than the design model has more of them).
+/// (`true_q1_1 [1]`, FEM nodes `true_w1_1 [m]`, `true_s1_1 [rad]`, …; a plant with more modes than the design model has more of them).
 pub fn run_schema(rig: &Rig, art: &Artifact) -> Result<RunSchema, SimError> {
     let mut schema = RunSchema::from_artifact(art);
     let arm = model::arm::ArmModel::new(rig)?;
@@ -33,7 +33,7 @@ pub fn run_schema(rig: &Rig, art: &Artifact) -> Result<RunSchema, SimError> {
         })
         .chain(arm.coordinate_names()[nj..].iter().map(|q| Signal {
             name: q.clone(),
-            unit: "1".into(),
+            unit: model::arm::state_unit(q).unwrap_or_else(|| "1".into()),
         }))
         .collect();
     Ok(schema)

@@ -31,6 +31,7 @@ mod curvature;
 mod dynamics;
 mod exponential;
 pub mod inertia;
+mod names;
 pub(crate) mod point;
 mod reference;
 mod rotor;
@@ -42,6 +43,7 @@ pub use dynamics::Workspace;
 /// [`ArmModel::rk4_step`] and [`ArmModel::exponential_step`] (false: M lost definiteness).
 pub type ArmStep = fn(&ArmModel, &mut Workspace, &mut [f64], &[f64], &[f64], f64) -> bool;
 pub use inertia::{FloatingFrame, LinkInertia};
+pub use names::state_unit;
 pub use rotor::Rotor2;
 
 use crate::actuator::Actuator;
