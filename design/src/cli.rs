@@ -1,7 +1,7 @@
 //! The `design` command line: parse, dispatch to a `cmd` module, map errors to exit codes.
 
 use crate::cmd;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -47,6 +47,10 @@ enum Command {
     Pzmap(cmd::pzmap::PzmapArgs),
     /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
     Shapes(cmd::shapes::ShapesArgs),
+    /// A shell completion script for `design` (bash, zsh, fish, elvish, powershell).
+    Completions(cmd::shell::CompletionsArgs),
+    /// Man pages of `design` and each of its commands.
+    Man(cmd::shell::ManArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -69,5 +73,7 @@ pub fn main() -> ExitCode {
         Command::Reduce(a) => cmd::reduce::run(a),
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
+        Command::Completions(a) => cmd::shell::completions(Cli::command(), &a),
+        Command::Man(a) => cmd::shell::man(Cli::command(), &a),
     }
 }

@@ -72,6 +72,44 @@ fn report_renders_every_table_in_markdown_and_html() {
     // Header + one row per goal.
     let goals_html = html.split("<table>").nth(5).unwrap();
     assert_eq!(goals_html.matches("<tr>").count(), 1 + rows.len());
-    assert!(html.contains("<pre>a &lt; b</pre>"));
+    assert!(html.contains("<pre><code>a &lt; b"), "{html}");
     assert!(html.contains("<img src=\"step.svg\""));
+    // Rendered, not shown as Markdown: emphasis and code spans become elements.
+    assert!(html.contains("<strong>FAIL</strong>") && !html.contains("**FAIL**"));
+    assert!(!html.contains('`'), "a backtick left in the HTML");
+}
+
+/// The report's Bode plot and margins are at the grid point nearest the rig's nominal operating
+/// point (its payload, the joints at 0), not at grid point 0.
+#[test]
+fn the_report_loop_is_at_the_nominal_point() {
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    for (rig_file, design_file) in [
+        ("rig1dof-horizontal.toml", "design-1dof.toml"),
+        ("rig2dof-horizontal.toml", "design-2dof.toml"),
+    ] {
+        let rig = model::load_rig(&configs.join(rig_file)).unwrap();
+        let design = design::synth::Design::load(&configs.join(design_file)).unwrap();
+        let art = design::synth::synth_rig(&configs.join(rig_file), &design)
+            .unwrap()
+            .artifact;
+        let at = &art.points[design::report::nominal_point(&art, &rig)].at;
+        for (ax, &v) in art.axes.iter().zip(at) {
+            let want = match ax.var {
+                ctl::AxisVar::Payload => rig.payload,
+                _ => 0.0,
+            };
+            let nearest = ax
+                .grid
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
+                .unwrap();
+            assert_eq!(v, nearest, "{rig_file}: {}", ax.var.name());
+        }
+        assert_ne!(
+            at, &art.points[0].at,
+            "{rig_file}: grid point 0 is not the nominal"
+        );
+    }
 }

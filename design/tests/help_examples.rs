@@ -209,3 +209,39 @@ fn the_example_finds_its_rig_outside_the_repository() {
         "{err}"
     );
 }
+
+/// The completions and man pages come from the command line's own definitions: the bash script
+/// parses and completes every command, and every command has a page naming it.
+#[test]
+fn completions_and_man_pages_cover_every_command() {
+    let out = Command::new(design())
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let script = String::from_utf8(out.stdout).unwrap();
+    let check = Command::new("bash")
+        .args(["-n", "-c", &script])
+        .status()
+        .unwrap();
+    assert!(check.success(), "bash -n refused the completion script");
+    let dir = std::env::temp_dir().join(format!("design-man-{}", std::process::id()));
+    let scratch = Scratch(dir.clone());
+    let out = Command::new(design())
+        .args(["man", "-o", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    for sub in subcommands() {
+        assert!(
+            script.contains(&format!("design__subcmd__{sub}\"")),
+            "bash: no {sub}"
+        );
+        let page = std::fs::read_to_string(scratch.0.join(format!("design-{sub}.1")))
+            .unwrap_or_else(|e| panic!("design-{sub}.1: {e}"));
+        assert!(
+            page.contains(".SH NAME") && page.contains(&format!("design\\-{sub}")),
+            "{sub}"
+        );
+    }
+}

@@ -15,6 +15,7 @@ pub mod reduce;
 pub mod report;
 pub mod robustness;
 pub mod shapes;
+pub mod shell;
 pub mod simulate;
 pub mod synth;
 pub mod tune;

@@ -91,50 +91,27 @@ impl Document {
         s
     }
 
-    /// A standalone HTML page (inline style, no scripts).
+    /// A standalone HTML page (inline style, no scripts): the Markdown of [`Self::to_markdown`]
+    /// rendered by pulldown-cmark (tables, emphasis and code as a reader expects), with any HTML
+    /// in the text shown as text, never passed through.
     pub fn to_html(&self) -> String {
-        let mut s = format!(
+        use pulldown_cmark::{Event, Options, Parser, html};
+        let md = self.to_markdown();
+        let events = Parser::new_ext(&md, Options::ENABLE_TABLES).map(|e| match e {
+            Event::Html(t) | Event::InlineHtml(t) => Event::Text(t),
+            e => e,
+        });
+        let mut body = String::new();
+        html::push_html(&mut body, events);
+        format!(
             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n\
-             <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}\
-             table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:0.2em 0.6em}}\
-             td{{text-align:right}}img{{max-width:100%}}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
-            html_escape(&self.title),
+             <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}}\
+             table{{border-collapse:collapse;margin:0.8em 0 1.6em}}\
+             td,th{{border:1px solid #999;padding:0.2em 0.6em;text-align:left}}\
+             th{{background:#eee}}code{{background:#f4f4f4;padding:0 0.2em}}\
+             img{{max-width:100%}}</style>\n</head>\n<body>\n{body}</body>\n</html>\n",
             html_escape(&self.title)
-        );
-        for b in &self.blocks {
-            match b {
-                Block::Heading(level, text) => {
-                    let l = (*level).clamp(1, 6);
-                    s += &format!("<h{l}>{}</h{l}>\n", html_escape(text));
-                }
-                Block::Paragraph(text) => s += &format!("<p>{}</p>\n", html_escape(text)),
-                Block::Table { header, rows } => {
-                    s += "<table>\n<tr>";
-                    for h in header {
-                        s += &format!("<th>{}</th>", html_escape(h));
-                    }
-                    s += "</tr>\n";
-                    for r in rows {
-                        s += "<tr>";
-                        for c in r {
-                            s += &format!("<td>{}</td>", html_escape(c));
-                        }
-                        s += "</tr>\n";
-                    }
-                    s += "</table>\n";
-                }
-                Block::Figure { path, caption } => {
-                    s += &format!(
-                        "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
-                        html_escape(path),
-                        html_escape(caption),
-                        html_escape(caption)
-                    );
-                }
-                Block::Code(text) => s += &format!("<pre>{}</pre>\n", html_escape(text)),
-            }
-        }
-        s + "</body>\n</html>\n"
+        )
     }
 }
 

@@ -70,6 +70,28 @@ pub struct ReportFiles {
     pub goals_pass: bool,
 }
 
+/// The grid point nearest the rig's nominal operating point (its `payload`, the joints at 0),
+/// each axis measured in its own span.
+pub fn nominal_point(art: &ctl::Artifact, rig: &model::Rig) -> usize {
+    let target = |var: ctl::AxisVar| match var {
+        ctl::AxisVar::Payload => rig.payload,
+        ctl::AxisVar::Theta1 | ctl::AxisVar::Theta2 => 0.0,
+    };
+    let distance = |at: &[f64]| -> f64 {
+        art.axes
+            .iter()
+            .zip(at)
+            .map(|(ax, &v)| {
+                let span = (ax.grid[ax.grid.len() - 1] - ax.grid[0]).max(f64::MIN_POSITIVE);
+                ((v - target(ax.var)) / span).powi(2)
+            })
+            .sum()
+    };
+    (0..art.points.len())
+        .min_by(|&i, &j| distance(&art.points[i].at).total_cmp(&distance(&art.points[j].at)))
+        .unwrap_or(0)
+}
+
 fn write(path: &Path, text: &str) -> Result<(), ReportError> {
     std::fs::write(path, text).map_err(|source| ReportError::Io {
         path: path.display().to_string(),
@@ -247,15 +269,26 @@ pub fn report(
     let step_fig = both("step", &|p| Ok(draw_time(&panels, p).map(|_| ())?))?;
     doc.push(Block::Figure {
         path: step_fig,
-        caption: format!("Reference `{}` on the rig's plant ({} mode(s) per link), {} s, seed {}; faults: {:#x}.", spec.reference, f.modes_per_link, spec.duration, spec.seed, summary.faults),
+        caption: format!(
+            "Reference `{}` on the rig's plant ({} mode(s) per link), {} s, seed {}; {}.",
+            spec.reference,
+            f.modes_per_link,
+            spec.duration,
+            spec.seed,
+            if summary.faults == 0 {
+                "no fault".to_string()
+            } else {
+                format!("fault word {:#x}", summary.faults)
+            }
+        ),
     });
 
     // Bode and margins at the nominal grid point.
     doc.push(Block::Heading(
         2,
-        "Loop transfer function at the nominal point".into(),
+        "Loop transfer function at the grid point nearest the nominal".into(),
     ));
-    let nominal = 0;
+    let nominal = nominal_point(art, &rig);
     let at = crate::synth::label(&art.axes, &art.points[nominal].at);
     let omega = log_grid(art.ts, 400);
     let mut loops = Vec::new();
@@ -270,7 +303,7 @@ pub fn report(
         })?;
         doc.push(Block::Figure {
             path: fig,
-            caption: format!("Bode plot of the LQG loop broken at input {name} ({at})."),
+            caption: format!("Bode plot of the LQG loop broken at input {name}, at {at}."),
         });
         loops.push((format!("{name} at {at}"), m));
     }
