@@ -17,6 +17,9 @@ Examples:
   rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --cpu 3 --priority 85
   # Started by root: become the daemon's user, keeping only CAP_SYS_NICE and CAP_IPC_LOCK:
   rtd --controller ctl.bin --comedi /dev/comedi0 --rig configs/rig1.toml --user flexarm
+  # Held armed until `rtd ctl start`; then command it from another shell:
+  rtd --controller ctl.bin --sim configs/rig1.toml --wait-for-start --allow-non-rt &
+  rtd ctl start --rig rig1dof-horizontal; rtd ctl reference 0.5; rtd ctl stop
   # After a fault (exit 3) or a crash the rig is held (exit 4) until the latch is cleared:
   rtd reset --rig rig1dof-horizontal --state-dir /var/lib/flexarm
   # How ready is this machine?
@@ -201,6 +204,10 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Command a running daemon and read its state: status, start, stop, reset, reference,
+    /// payload, watch (see `rtd ctl --help` for the exit statuses).
+    #[command(after_help = crate::client::command_line::EXIT_HELP)]
+    Ctl(crate::client::command_line::CtlArgs),
     /// Clear a rig's latch after a fault or a crash (refused while a daemon owns the rig), so
     /// that the next start runs; prints the reason it cleared.
     Reset {
@@ -339,6 +346,9 @@ pub fn run(cli: &Cli) -> Result<i32, CliError> {
     }
     if let Some(Command::Probe { device, json }) = &cli.command {
         return probe(device, *json);
+    }
+    if let Some(Command::Ctl(args)) = &cli.command {
+        return Ok(crate::client::command_line::run(args));
     }
     if let Some(Command::Reset { rig, dirs }) = &cli.command {
         return reset(rig, dirs);

@@ -8,14 +8,18 @@
 //!   watchdog, stall detection; [`signals`]: SIGINT/SIGTERM;
 //! - [`io`]: the backends (simulated rig, Comedi); [`telemetry`]: iceoryx2 and `rtd-log`, which
 //!   writes the run CSV of [`ctl::run`]; [`logging`]: the non-blocking, rate-limited log of
-//!   both binaries.
+//!   both binaries;
+//! - [`client`]: the daemon's commands and events as a client sees them (`rtd ctl`);
+//!   [`scope`]: a decimating live view of the telemetry for a panel.
 
 pub mod cli;
+pub mod client;
 pub mod daemon;
 pub mod io;
 pub mod logging;
 pub mod looping;
 pub mod rt;
+pub mod scope;
 pub mod signals;
 pub mod state;
 pub mod supervisor;

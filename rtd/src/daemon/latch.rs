@@ -158,20 +158,26 @@ impl Latch {
         self.file("latch")
     }
 
+    /// The latch file's record, read only (a client's status): unlike [`Latch::held`] it
+    /// never turns a run's marker into a crash latch, since the run may be alive.
+    pub fn peek(&self) -> Result<Option<Record>, LatchError> {
+        Ok(read_small(&self.latch_path())?.map(|text| {
+            // Unreadable is still held: fail closed, and say so.
+            serde_json::from_str(&text).unwrap_or_else(|e| Record {
+                reason: format!(
+                    "the latch file {} is unreadable ({e}); it is kept as a latch",
+                    self.latch_path().display()
+                ),
+                ..Record::now(&self.rig, Kind::Fault, "", 0, 0)
+            })
+        }))
+    }
+
     /// Whether the rig is held, and why. A marker left by a run that did not end cleanly is
     /// turned into a `crash` latch here (written before the marker is removed).
     pub fn held(&self) -> Result<Option<Record>, LatchError> {
-        if let Some(text) = read_small(&self.latch_path())? {
-            return Ok(Some(serde_json::from_str(&text).unwrap_or_else(|e| {
-                // Unreadable is still held: fail closed, and say so.
-                Record {
-                    reason: format!(
-                        "the latch file {} is unreadable ({e}); it is kept as a latch",
-                        self.latch_path().display()
-                    ),
-                    ..Record::now(&self.rig, Kind::Fault, "", 0, 0)
-                }
-            })));
+        if let Some(rec) = self.peek()? {
+            return Ok(Some(rec));
         }
         let marker_path = self.file("running");
         let Some(text) = read_small(&marker_path)? else {
@@ -415,6 +421,7 @@ mod tests {
         let rec = Record::now("rig1", Kind::Fault, "joint limit", 4, 523);
         assert_eq!(run.latch(&rec).unwrap(), dir.join("rig1.latch"));
         assert_eq!(l.held().unwrap(), Some(rec.clone()));
+        assert_eq!(l.peek().unwrap(), Some(rec.clone()));
         // Still held at the next look: it is kept, not consumed.
         assert_eq!(l.held().unwrap(), Some(rec.clone()));
         assert_eq!(l.clear().unwrap(), Some(rec.clone()));
@@ -435,6 +442,9 @@ mod tests {
         let l = Latch::new(&dir, "rig1");
         let run = l.begin().unwrap();
         std::mem::forget(run); // as SIGKILL would
+        // A look by a client leaves the marker of what may be a live run alone.
+        assert_eq!(l.peek().unwrap(), None);
+        assert!(dir.join("rig1.running").is_file());
         let held = l.held().unwrap().expect("held");
         assert_eq!(held.kind, Kind::Crash);
         assert!(held.reason.contains(&format!("pid {}", std::process::id())));

@@ -61,6 +61,14 @@ impl LoopState {
         })
     }
 
+    /// The name of an [`Event::state`] code, `unknown` for a foreign one.
+    pub fn name_of(code: u32) -> &'static str {
+        u8::try_from(code)
+            .ok()
+            .and_then(Self::from_code)
+            .map_or("unknown", Self::name)
+    }
+
     /// The lower-case name used in JSON and logs (`"safe"`).
     pub fn name(self) -> &'static str {
         match self {
@@ -212,6 +220,24 @@ impl EventKind {
             7 => Self::Info,
             _ => return None,
         })
+    }
+
+    /// The snake-case name used in JSON (`command_rejected`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::StateChanged => "state_changed",
+            Self::Fault => "fault",
+            Self::Overrun => "overrun",
+            Self::CommandRejected => "command_rejected",
+            Self::CommandAccepted => "command_accepted",
+            Self::CommandDropped => "command_dropped",
+            Self::Info => "info",
+        }
+    }
+
+    /// The name of a wire code, `unknown` for a foreign one.
+    pub fn name_of(code: u32) -> &'static str {
+        Self::from_code(code).map_or("unknown", Self::name)
     }
 }
 

@@ -204,21 +204,8 @@ fn run_io(e: ctl::run::RunError) -> io::Error {
 
 /// One line of the events file: JSON with the event's fields, kinds and states by name.
 pub fn event_json(e: &Event) -> String {
-    let kind = match EventKind::from_code(e.kind) {
-        Some(EventKind::StateChanged) => "state_changed",
-        Some(EventKind::Fault) => "fault",
-        Some(EventKind::Overrun) => "overrun",
-        Some(EventKind::CommandRejected) => "command_rejected",
-        Some(EventKind::CommandAccepted) => "command_accepted",
-        Some(EventKind::CommandDropped) => "command_dropped",
-        Some(EventKind::Info) => "info",
-        #[allow(unreachable_patterns)]
-        _ => "unknown",
-    };
-    let state = u8::try_from(e.state)
-        .ok()
-        .and_then(LoopState::from_code)
-        .map_or("unknown", LoopState::name);
+    let kind = EventKind::name_of(e.kind);
+    let state = LoopState::name_of(e.state);
     serde_json::json!({
         "seq": e.seq,
         "kind": kind,
