@@ -148,17 +148,21 @@ fn watch_prints_the_state_changes_of_a_start_and_a_stop() {
     d.start(&["--wait-for-start", "--duration", "60"]);
     d.wait_state("armed");
     let out_path = d.dir.0.join("watch.out");
+    let err_path = d.dir.0.join("watch.err");
     let mut watch = Kill(
         d.ctl_command(&["watch", "--timeout", "30"])
             .stdout(std::fs::File::create(&out_path).unwrap())
-            .stderr(Stdio::inherit())
+            .stderr(std::fs::File::create(&err_path).unwrap())
             .spawn()
             .unwrap(),
     );
-    // The watcher is subscribed once the events service counts its subscriber.
+    // It says when it is subscribed.
     assert!(
-        telemetry_common::wait_until(Duration::from_secs(10), || event_subscribers(&d.rig.0) >= 1),
-        "the watcher never subscribed"
+        telemetry_common::wait_until(Duration::from_secs(10), || {
+            std::fs::read_to_string(&err_path).is_ok_and(|t| t.contains("watching the events"))
+        }),
+        "the watcher never subscribed: {}",
+        std::fs::read_to_string(&err_path).unwrap_or_default()
     );
     assert_eq!(d.ctl(&["start"]).0, 0);
     assert_eq!(d.ctl(&["stop"]).0, 0);
@@ -211,25 +215,14 @@ fn watch_prints_the_state_changes_of_a_start_and_a_stop() {
         lines.iter().any(|l| l["reason"] == "start command"),
         "{lines:?}"
     );
-    assert!(
-        lines
-            .windows(2)
-            .all(|w| w[0]["seq"].as_u64() <= w[1]["seq"].as_u64()),
-        "{lines:?}"
-    );
-}
-
-/// Subscribers of the rig's `events` service.
-fn event_subscribers(rig: &str) -> usize {
-    use iceoryx2::prelude::*;
-    let node = rtd::telemetry::root::node_builder()
-        .unwrap()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
-    rtd::telemetry::services::open::<rtd::telemetry::Event>(&node, rig, "events")
-        .unwrap()
-        .map_or(0, |f| f.dynamic_config().number_of_subscribers())
+    // The loop's own events are in cycle order (the publisher's answers carry the seq it had
+    // last seen, so they may precede a loop event of the cycle before).
+    let loop_seqs: Vec<u64> = lines
+        .iter()
+        .filter(|l| l["kind"] == "state_changed")
+        .map(|l| l["seq"].as_u64().unwrap())
+        .collect();
+    assert!(loop_seqs.windows(2).all(|w| w[0] <= w[1]), "{lines:?}");
 }
 
 #[test]

@@ -315,10 +315,19 @@ fn watch(
     count: Option<u64>,
     timeout: Option<Duration>,
 ) -> Result<i32, ClientError> {
-    crate::signals::install().map_err(|e| ClientError::BadInput(format!("Ctrl-C handler: {e}")))?;
+    crate::signals::install().map_err(ClientError::Signals)?;
     let end = timeout.map(|t| Instant::now() + t);
     let mut seen = 0;
+    let mut announced = false;
     loop {
+        if !announced && client.daemon_alive() {
+            // On stderr, so that --json output stays one event per line.
+            eprintln!(
+                "rtd ctl: watching the events of rig {} (Ctrl-C ends)",
+                client.rig()
+            );
+            announced = true;
+        }
         if crate::signals::received().is_some() || count.is_some_and(|n| seen >= n) {
             return Ok(status::OK);
         }

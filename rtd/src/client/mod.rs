@@ -122,6 +122,8 @@ pub enum ClientError {
     Telemetry(#[from] TelemetryError),
     #[error(transparent)]
     Latch(#[from] LatchError),
+    #[error("installing the Ctrl-C handler: {0}")]
+    Signals(std::io::Error),
 }
 
 /// A client of one rig's daemon.
