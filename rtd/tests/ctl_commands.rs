@@ -58,20 +58,22 @@ fn every_command_is_answered_and_refusals_say_why() {
     let (code, a, text) = d.ctl(&["reference", "0.1,0.2"]);
     assert_eq!(code, 1, "{text}");
     assert!(a["reason"].as_str().unwrap().contains("must be 0"), "{a}");
-    // This controller has no payload axis: every override is outside its (empty) range.
-    let (code, a, text) = d.ctl(&["payload", "0.2"]);
-    assert_eq!(code, 1, "{text}");
-    assert!(
-        a["reason"]
-            .as_str()
-            .unwrap()
-            .starts_with("payload 0.2 kg outside"),
-        "{a}"
+    // The payload: an override inside the schedule's range is what the status then shows;
+    // one outside is refused with the range; a release is taken.
+    let (code, a, text) = d.ctl(&["payload", "0.1"]);
+    assert_eq!(code, 0, "{text}");
+    assert_eq!(
+        (a["command"].as_str(), a["reason"].as_str()),
+        (Some("payload_override"), Some("payload_override accepted"))
     );
+    let s = d.wait_state("running");
+    assert_eq!(s["payload_kg"], 0.1, "{s}");
+    let (code, a, text) = d.ctl(&["payload", "0.5"]);
+    assert_eq!(code, 1, "{text}");
+    assert_eq!(a["reason"], "payload 0.5 kg outside [0, 0.2]", "{a}");
     let (code, a, text) = d.ctl(&["payload", "release"]);
-    assert!(code == 0 || code == 1, "{text}");
-    assert_eq!(a["command"], "payload_release");
-    assert!(!a["reason"].as_str().unwrap().is_empty(), "{a}");
+    assert_eq!(code, 0, "{text}");
+    assert_eq!(a["reason"], "payload_release accepted", "{a}");
 
     // Garbage is refused by rtd ctl itself (exit 2), never sent: the daemon logs no command
     // answer for it (it logs every rejection at warn).

@@ -3,11 +3,32 @@
 //! if still running) and `rtd ctl` runs against it.
 #![allow(dead_code)]
 
-use crate::common::{bound_artifact, rig_file};
+use crate::common::rig_file;
 use crate::telemetry_common::RigGuard;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+/// The 1DOF rig's holding controller of `common::bound_artifact` (u = −(x̂₀ + x̂₁), no
+/// drive), scheduled over a payload axis of 0 to 0.2 kg so that payload overrides have a range.
+pub fn artifact() -> ctl::Artifact {
+    let b = ctl::testing::ArtifactBuilder::new(4, 1, 4, 1)
+        .ts(1e-3)
+        .integral(false)
+        .axis(ctl::AxisVar::Payload, &[0.0, 0.2])
+        .point(|_, p| {
+            p.u0 = vec![0.0];
+            p.k_c = ctl::Mat::from_rows(&[&[1.0, 1.0, 0.0, 0.0]]);
+            p.k_est = ctl::Mat::scaled_identity(4, 0.5);
+        });
+    let mut l = b.default_limits();
+    l.y_min = vec![-1e4; 4];
+    l.y_max = vec![1e4; 4];
+    let mut a = b.limits(l).build();
+    ctl::testing::fit_to_rig(&mut a, &model::load_rig(&rig_file()).unwrap());
+    ctl::testing::declare_true_rho(&mut a);
+    a
+}
 
 /// A scratch directory removed on drop.
 pub struct Scratch(pub PathBuf);
@@ -47,12 +68,11 @@ pub struct Daemon {
 }
 
 impl Daemon {
-    /// A scratch directory with `ctl.bin` (the creeping constant-drive controller of the
-    /// 1DOF rig, [`bound_artifact`]), not yet started.
+    /// A scratch directory with `ctl.bin` ([`artifact`]), not yet started.
     pub fn new(tag: &str) -> Self {
         let dir = Scratch::new(tag);
         let ctl = dir.0.join("ctl.bin");
-        ctl::save(&ctl, &bound_artifact(0.0, 1.0)).unwrap();
+        ctl::save(&ctl, &artifact()).unwrap();
         Daemon {
             child: None,
             rig: RigGuard::new(tag),
