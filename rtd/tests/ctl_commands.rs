@@ -13,7 +13,6 @@ mod loop_common;
 mod telemetry_common;
 
 use ctl_common::{Daemon, Kill};
-use std::process::Stdio;
 use std::time::Duration;
 
 #[test]
