@@ -153,3 +153,45 @@ fn the_scope_follows_a_live_run_exactly_and_loses_nothing() {
         "{events:?}"
     );
 }
+
+#[test]
+fn the_scope_follows_the_next_daemon_after_one_ends() {
+    let mut d = Daemon::new("scope-restart");
+    let scope = Scope::attach(&d.rig.0, ScopeOptions::default()).unwrap();
+    let mut cycles = 0;
+    for run in 0..2 {
+        let stats = d.dir.0.join(format!("stats{run}.json"));
+        let stats_arg = stats.to_str().unwrap().to_string();
+        d.start(&[
+            "--duration",
+            "0.3",
+            "--wait-for-subscribers",
+            "1",
+            "--stats-json",
+            &stats_arg,
+        ]);
+        assert_eq!(d.wait(Duration::from_secs(20)), Some(0), "{}", d.stderr());
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        // The final sample is published besides the cycles.
+        cycles += s["cycles"].as_u64().unwrap() + 1;
+        let seen = || scope.frame_since(0).samples_seen;
+        assert!(
+            telemetry_common::wait_until(Duration::from_secs(5), || seen() == cycles),
+            "saw {} of {cycles}",
+            seen()
+        );
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    let f = scope.frame_since(0);
+    assert_eq!((f.samples_lost, f.state.as_str()), (0, "safe"));
+    let restarts: Vec<_> = f.events.iter().filter(|e| e.kind == "scope").collect();
+    assert_eq!(restarts.len(), 1, "{:?}", f.events);
+    assert_eq!(restarts[0].text, "new run from seq 0");
+    // The kept buckets are the second run's: its ~300 samples, from t = 0.
+    let n: u32 = f.buckets.iter().map(|b| b.n).sum();
+    assert!(
+        f.buckets[0].t == 0.0 && n as u64 <= cycles / 2 + 5,
+        "{n} of {cycles}"
+    );
+}

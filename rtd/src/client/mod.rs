@@ -95,7 +95,8 @@ pub struct Status {
     pub rig: String,
     /// A daemon publishes the rig's telemetry.
     pub running: bool,
-    /// The loop's state from its newest sample or state event; `absent` without a daemon.
+    /// The loop's state from its newest sample; `idle` before the loop armed, `absent`
+    /// without a daemon.
     pub state: String,
     /// The latch's text, if the rig is held ([`latch::Record`]'s display).
     pub latched: Option<String>,
@@ -233,6 +234,8 @@ impl Client {
         let running = opened && self.ports.daemon_alive();
         let state = match pending.state() {
             Some(s) if running || newest.is_some() => s.name(),
+            // Its services exist but the loop has not armed yet (--wait-for-subscribers).
+            None if running => crate::telemetry::LoopState::Idle.name(),
             _ => ABSENT,
         };
         Ok(Status {

@@ -22,7 +22,7 @@ pub const POLL: Duration = Duration::from_millis(2);
 const LOOK: Duration = Duration::from_millis(50);
 
 struct Ports {
-    telemetry: PubSubFactory<ipc::Service, Sample, ()>,
+    _telemetry: PubSubFactory<ipc::Service, Sample, ()>,
     samples: Subscriber<ipc::Service, Sample, ()>,
     events: Option<Subscriber<ipc::Service, Event, ()>>,
     schema: Option<Subscriber<ipc::Service, SchemaText, ()>>,
@@ -130,7 +130,7 @@ impl Reader {
             None => None,
         };
         self.ports = Some(Ports {
-            telemetry,
+            _telemetry: telemetry,
             samples,
             events,
             schema,
@@ -139,18 +139,15 @@ impl Reader {
         Ok(())
     }
 
-    /// One drain of every queue.
+    /// One drain of every queue. The ports are kept when the daemon ends: the next daemon
+    /// opens the same services (the scope holds them) and its samples arrive on them.
     pub fn step(&mut self) -> Result<(), TelemetryError> {
         self.open()?;
         let Some(p) = self.ports.take() else {
             return Ok(());
         };
         let result = self.drain(&p);
-        // The daemon gone: what it sent is drained; look again for the next one later.
-        let gone = p.telemetry.dynamic_config().number_of_publishers() == 0;
-        if !gone || self.ports.is_none() {
-            self.ports = Some(p);
-        }
+        self.ports = Some(p);
         result
     }
 
