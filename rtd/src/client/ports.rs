@@ -50,13 +50,7 @@ fn err(rig: &str, leaf: &str, e: impl std::fmt::Debug) -> ClientError {
 
 impl Ports {
     pub fn new(rig: &str) -> Result<Self, ClientError> {
-        let node = crate::telemetry::root::node_builder()?
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| TelemetryError::NodeCreate {
-                name: "rtd ctl".into(),
-                what: format!("{e:?}"),
-            })?;
+        let node = crate::telemetry::root::client_node("rtd ctl")?;
         Ok(Ports {
             rig: rig.to_string(),
             node,

@@ -59,13 +59,7 @@ impl Reader {
         bucket_ns: u64,
         store: Arc<Mutex<Store>>,
     ) -> Result<Self, TelemetryError> {
-        let node = crate::telemetry::root::node_builder()?
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| TelemetryError::NodeCreate {
-                name: "scope".into(),
-                what: format!("{e:?}"),
-            })?;
+        let node = crate::telemetry::root::client_node("scope")?;
         Ok(Reader {
             rig: rig.to_string(),
             node,

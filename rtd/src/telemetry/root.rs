@@ -64,6 +64,18 @@ pub fn node_builder() -> Result<NodeBuilder, TelemetryError> {
     Ok(NodeBuilder::new().config(config()?))
 }
 
+/// A subscriber's or client's node on [`config`] (`what` names it in the error): iceoryx2's
+/// signal handling off, since the process handles its own signals.
+pub fn client_node(what: &str) -> Result<Node<ipc::Service>, TelemetryError> {
+    node_builder()?
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| TelemetryError::NodeCreate {
+            name: what.into(),
+            what: format!("{e:?}"),
+        })
+}
+
 /// Creates the root of [`path`] (mode 0700) if it is missing, then refuses it unless it is a
 /// directory (not a symbolic link) owned by this process's user that neither its group nor
 /// anyone else may write. The daemon calls this before creating its services.

@@ -230,13 +230,7 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         stop.load(Ordering::Relaxed) || opts.duration.is_some_and(|d| start.elapsed() >= d)
     };
     // The daemon's iceoryx2 root (FLEXARM_IOX2_ROOT), not necessarily iceoryx2's default.
-    let node = super::root::node_builder()?
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| TelemetryError::NodeCreate {
-            name: "rtd-log".into(),
-            what: format!("{e:?}"),
-        })?;
+    let node = super::root::client_node("rtd-log")?;
     let mut rec = Recorder::new(&opts.output, opts.flush, opts.schema_wait);
 
     // Find the rig and wait for its telemetry service.
