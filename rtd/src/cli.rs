@@ -205,7 +205,7 @@ pub enum Command {
         json: bool,
     },
     /// Command a running daemon and read its state: status, start, stop, reset, reference,
-    /// payload, watch (see `rtd ctl --help` for the exit statuses).
+    /// payload, watch (exit 0 accepted, 1 refused, 2 bad input, 3 no daemon or no answer).
     #[command(after_help = crate::client::command_line::EXIT_HELP)]
     Ctl(crate::client::command_line::CtlArgs),
     /// Clear a rig's latch after a fault or a crash (refused while a daemon owns the rig), so

@@ -4,9 +4,15 @@ use clap::Parser;
 use std::time::Duration;
 
 fn main() {
-    // Non-blocking: a stalled stderr must never hold up the telemetry publisher (docs/telemetry.md).
-    let log = rtd::logging::init(rtd::logging::Options::new("rtd", "info"));
     let cli = rtd::cli::Cli::parse();
+    // Non-blocking: a stalled stderr must never hold up the telemetry publisher (docs/telemetry.md).
+    // `rtd ctl` prints its answers itself: only errors of the libraries beside them.
+    let mut opts = rtd::logging::Options::new("rtd", "info");
+    if matches!(cli.command, Some(rtd::cli::Command::Ctl(_))) {
+        opts.default_filter = "error".into();
+        opts.iceoryx2_level = iceoryx2::prelude::LogLevel::Error;
+    }
+    let log = rtd::logging::init(opts);
     let code = match rtd::cli::run(&cli) {
         Ok(code) => code,
         Err(e) => {

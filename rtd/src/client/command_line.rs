@@ -85,11 +85,13 @@ pub enum CtlWhat {
     Reset,
     /// A new reference, rad per joint (`0.5` or `0.5,-0.2`).
     Reference {
+        /// One angle per joint of the controller, rad, comma-separated.
         #[arg(value_name = "RAD[,RAD]", allow_negative_numbers = true, value_parser = parse_angles)]
         angles: Angles,
     },
     /// Override the scheduled payload (kg), or `release` it to the estimate.
     Payload {
+        /// A mass inside the schedule's payload range, kg, or `release`.
         #[arg(value_name = "KG|release", allow_negative_numbers = true, value_parser = parse_payload)]
         what: PayloadArg,
     },
