@@ -106,12 +106,14 @@ fn run(ctl: &Path, k: usize, scope: bool, seconds: f64) -> Run {
         .arg("--lock-dir")
         .arg(dir.join("lock"))
         .env("RUST_LOG", "error")
-        .stdout(Stdio::null());
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(dir.join("rtd.err")).unwrap());
     if nix::unistd::geteuid().is_root() {
         rtd.arg("--allow-root");
     }
     let status = rtd.status().unwrap();
-    assert!(status.success(), "rtd run {k}: {status}");
+    let err = std::fs::read_to_string(dir.join("rtd.err")).unwrap_or_default();
+    assert!(status.success(), "rtd run {k}: {status}: {err}");
     let logged = logger.wait().unwrap();
     assert!(logged.success(), "rtd-log run {k}: {logged}");
     // Past the scope's pause that closes its last bucket.
@@ -159,6 +161,11 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
+    // Only errors from iceoryx2 (its missing-config warning is noise here).
+    let log = rtd::logging::init(rtd::logging::Options {
+        iceoryx2_level: iceoryx2::prelude::LogLevel::Error,
+        ..rtd::logging::Options::new("scope_cost", "error")
+    });
     // `cargo bench` passes `--bench`; everything else is ours.
     let seconds = arg("--seconds", 20.0);
     let pairs = arg("--pairs", 3.0) as usize;
@@ -184,6 +191,7 @@ fn main() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+    log.finish(Duration::from_millis(100));
 
     println!(
         "| run | scope | cycles | overruns | rtd-log lost | scope seen / lost (frames read) | latency p50 / p99 / max µs | compute p50 / p99 / max µs |"
