@@ -10,13 +10,15 @@
 pub mod command_line;
 pub mod pending;
 mod ports;
+mod session;
 
 use crate::daemon::latch::{self, Latch, LatchError, ResetError};
 use crate::telemetry::{Command, CommandKind, Event, MAX_J, TelemetryError};
-use pending::Pending;
-use ports::Ports;
+use session::Session;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::Duration;
 
 /// A command of the daemon, in a client's terms.
 #[derive(Debug, Clone, PartialEq)]
@@ -125,16 +127,21 @@ pub enum ClientError {
     Latch(#[from] LatchError),
     #[error("installing the Ctrl-C handler: {0}")]
     Signals(std::io::Error),
+    #[error("the client's thread: {0}")]
+    Thread(String),
 }
 
-/// A client of one rig's daemon.
+/// A client of one rig's daemon: a handle to a thread of its own that holds the iceoryx2
+/// ports (which are single-threaded), so that a `Client` may move between threads.
 pub struct Client {
     rig: String,
-    ports: Ports,
     state_dir: PathBuf,
     lock_dir: PathBuf,
-    next_id: u32,
+    jobs: Option<mpsc::Sender<Job>>,
+    thread: Option<JoinHandle<()>>,
 }
+
+type Job = Box<dyn FnOnce(&mut Session) + Send>;
 
 impl Client {
     /// A client of `rig` (the name its services are published under). Succeeds without a
@@ -142,12 +149,37 @@ impl Client {
     /// iceoryx2 cannot make a node.
     pub fn connect(rig: &str) -> Result<Client, ClientError> {
         crate::telemetry::services::check_rig_name(rig)?;
+        let (jobs, inbox) = mpsc::channel::<Job>();
+        let (ready_tx, ready_rx) = mpsc::channel();
+        let r = rig.to_string();
+        let thread = std::thread::Builder::new()
+            .name("rtd-client".into())
+            .spawn(move || {
+                let mut session = match Session::new(&r) {
+                    Ok(s) => {
+                        let _ = ready_tx.send(Ok(()));
+                        s
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                        return;
+                    }
+                };
+                // Until the handle is dropped.
+                while let Ok(job) = inbox.recv() {
+                    job(&mut session);
+                }
+            })
+            .map_err(|e| ClientError::Thread(e.to_string()))?;
+        ready_rx
+            .recv()
+            .map_err(|_| ClientError::Thread("ended before it started".into()))??;
         Ok(Client {
             rig: rig.to_string(),
-            ports: Ports::new(rig)?,
             state_dir: latch::default_state_dir(),
             lock_dir: PathBuf::from(crate::daemon::owner::DEFAULT_LOCK_DIR),
-            next_id: first_id(),
+            jobs: Some(jobs),
+            thread: Some(thread),
         })
     }
 
@@ -162,110 +194,54 @@ impl Client {
         &self.rig
     }
 
-    fn id(&mut self) -> u32 {
-        self.next_id = self.next_id.wrapping_add(1).max(1);
-        self.next_id
+    /// Runs `f` on the client's thread and returns its result.
+    fn on_thread<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&mut Session) -> T + Send + 'static,
+    ) -> Result<T, ClientError> {
+        let (tx, rx) = mpsc::channel();
+        let gone = || ClientError::Thread("it ended (a panic?)".into());
+        self.jobs
+            .as_ref()
+            .ok_or_else(gone)?
+            .send(Box::new(move |s| {
+                let _ = tx.send(f(s));
+            }))
+            .map_err(|_| gone())?;
+        rx.recv().map_err(|_| gone())
     }
 
     /// Publishes the command and waits (bounded) for the event that answers its command_id
     /// and, when accepted, for its effect ([`pending`]). A refusal is an `Ok` answer with
     /// `accepted: false` and the daemon's reason.
     pub fn send(&mut self, cmd: CtlCommand, timeout: Duration) -> Result<Answer, ClientError> {
-        let id = self.id();
-        let wire = cmd.to_wire(id)?;
-        let end = Instant::now() + timeout;
-        self.ports.open_until(end)?;
-        let mut pending = Pending::new(cmd.kind(), id, None);
-        // What was queued before the command is not its answer, but it gives the state.
-        self.ports.drain(&mut pending, Instant::now());
-        self.ports.publish(&wire)?;
-        loop {
-            let now = Instant::now();
-            self.ports.drain(&mut pending, now);
-            pending.tick(now);
-            if let Some(v) = pending.verdict() {
-                return Ok(Answer {
-                    command: cmd.kind().name().to_string(),
-                    command_id: id,
-                    accepted: v.accepted,
-                    reason: v.reason.clone(),
-                    state: v.state.name().to_string(),
-                });
-            }
-            let what = if pending.accepted() {
-                format!(
-                    "{} accepted by the daemon (id {id}) but the loop's effect was not seen",
-                    cmd.kind().name()
-                )
-            } else {
-                format!("no answer to {} (id {id})", cmd.kind().name())
-            };
-            if now >= end {
-                return Err(ClientError::Timeout {
-                    after: timeout,
-                    what,
-                });
-            }
-            if !self.ports.daemon_alive() {
-                return Err(self.no_daemon(&format!("it ended: {what}")));
-            }
-            std::thread::sleep(Duration::from_millis(1));
-        }
+        self.on_thread(move |s| s.send(cmd, timeout))?
     }
 
-    /// The rig's status: newest sample or state event within `timeout`, and the latch.
+    /// The rig's status: its newest sample within `timeout`, and the latch.
     pub fn status(&mut self, timeout: Duration) -> Result<Status, ClientError> {
         let latched = Latch::new(&self.state_dir, &self.rig)
             .peek()?
             .map(|r| r.to_string());
-        let end = Instant::now() + timeout;
-        let opened = self.ports.open_until(end).is_ok();
-        let mut pending = Pending::new(CommandKind::Stop, 0, None);
-        let mut newest = None;
-        if opened {
-            loop {
-                newest = self.ports.drain(&mut pending, Instant::now()).or(newest);
-                if newest.is_some() || Instant::now() >= end {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(1));
-            }
-        }
-        let running = opened && self.ports.daemon_alive();
-        let state = match pending.state() {
-            Some(s) if running || newest.is_some() => s.name(),
-            // Its services exist but the loop has not armed yet (--wait-for-subscribers).
-            None if running => crate::telemetry::LoopState::Idle.name(),
-            _ => ABSENT,
-        };
+        let seen = self.on_thread(move |s| s.seen(timeout))?;
         Ok(Status {
             rig: self.rig.clone(),
-            running,
-            state: state.to_string(),
+            running: seen.running,
+            state: seen.state.to_string(),
             latched,
-            last_seq: newest.as_ref().map(|s: &ports::Newest| s.seq),
-            payload_kg: newest.map(|s| s.payload_kg),
+            last_seq: seen.newest.map(|n| n.seq),
+            payload_kg: seen.newest.map(|n| n.payload_kg),
         })
     }
 
     /// The next event within `timeout` (None: none came), without the service's history.
     pub fn next_event(&mut self, timeout: Duration) -> Result<Option<Event>, ClientError> {
-        let end = Instant::now() + timeout;
-        self.ports.open_until(end)?;
-        loop {
-            if let Some(e) = self.ports.watch()? {
-                return Ok(Some(e));
-            }
-            if Instant::now() >= end {
-                return Ok(None);
-            }
-            std::thread::sleep(Duration::from_millis(1));
-        }
+        self.on_thread(move |s| s.next_event(timeout))?
     }
 
     /// Whether a daemon publishes the rig's telemetry now.
     pub fn daemon_alive(&mut self) -> bool {
-        self.ports.open_until(Instant::now()).is_ok() && self.ports.daemon_alive()
+        self.on_thread(|s| s.daemon_alive()).unwrap_or(false)
     }
 
     /// Clears the rig's latch (`rtd reset`): refused while a daemon owns the rig, and when
@@ -299,22 +275,16 @@ impl Client {
             Err(ResetError::State(e)) => Err(e.into()),
         }
     }
-
-    fn no_daemon(&self, what: &str) -> ClientError {
-        ClientError::NoDaemon {
-            rig: self.rig.clone(),
-            what: what.to_string(),
-        }
-    }
 }
 
-/// A start for command ids that another client (or an earlier run of this one) is unlikely to
-/// use: the answers of all clients share the `events` service.
-fn first_id() -> u32 {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.subsec_nanos());
-    (std::process::id().wrapping_mul(2_654_435_761) ^ nanos) & 0x7fff_ffff
+impl Drop for Client {
+    fn drop(&mut self) {
+        // Its inbox closed, the thread ends after the job at hand (each is bounded).
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 #[cfg(test)]

@@ -208,3 +208,14 @@ mod tests {
         assert_eq!(ScopeOptions::default().check().unwrap(), (10_000_000, 1000));
     }
 }
+#[cfg(test)]
+mod send_checks {
+    fn send_sync<T: Send + Sync>() {}
+    fn send<T: Send>() {}
+
+    #[test]
+    fn a_scope_is_shared_across_threads_and_a_client_moved_to_one() {
+        send_sync::<super::Scope>();
+        send::<crate::client::Client>();
+    }
+}

@@ -22,12 +22,13 @@ pub const POLL: Duration = Duration::from_millis(2);
 const LOOK: Duration = Duration::from_millis(50);
 
 struct Ports {
-    _telemetry: PubSubFactory<ipc::Service, Sample, ()>,
+    _factories: (Factory<Sample>, Factory<Event>, Factory<SchemaText>),
     samples: Subscriber<ipc::Service, Sample, ()>,
-    events: Option<Subscriber<ipc::Service, Event, ()>>,
-    schema: Option<Subscriber<ipc::Service, SchemaText, ()>>,
-    _keep: Vec<Box<dyn std::any::Any>>,
+    events: Subscriber<ipc::Service, Event, ()>,
+    schema: Subscriber<ipc::Service, SchemaText, ()>,
 }
+
+type Factory<T> = PubSubFactory<ipc::Service, T, ()>;
 
 /// The reader's own state (the store is shared with readers of frames).
 pub struct Reader {
@@ -39,6 +40,8 @@ pub struct Reader {
     /// The newest header, if any.
     schema: Option<RunSchema>,
     traces: Option<Traces>,
+    /// A header arrived since the traces were made.
+    renamed: bool,
     /// The run's node and last seq, to count gaps and see restarts.
     last: Option<(u128, u64, u64)>,
     last_sample_at: Instant,
@@ -68,6 +71,7 @@ impl Reader {
             envelope: Envelope::new(bucket_ns),
             schema: None,
             traces: None,
+            renamed: false,
             last: None,
             last_sample_at: Instant::now(),
             values: Vec::new(),
@@ -96,39 +100,31 @@ impl Reader {
         let Some(telemetry) = services::open::<Sample>(node, rig, "telemetry")? else {
             return Ok(());
         };
+        // The daemon creates `events` and `schema` right after `telemetry`: all or none.
+        let (Some(events_f), Some(schema_f)) = (
+            services::open::<Event>(node, rig, "events")?,
+            services::open::<SchemaText>(node, rig, "schema")?,
+        ) else {
+            return Ok(());
+        };
         let samples = services::telemetry_subscriber(&telemetry, rig)?;
-        let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
-        let events = match services::open::<Event>(node, rig, "events")? {
-            Some(f) => {
-                let buffer = f.static_config().subscriber_max_buffer_size();
-                let s = f
-                    .subscriber_builder()
-                    .buffer_size(buffer)
-                    .create()
-                    .map_err(|e| port_err(rig, "events", e))?;
-                keep.push(Box::new(f));
-                Some(s)
-            }
-            None => None,
-        };
-        let schema = match services::open::<SchemaText>(node, rig, "schema")? {
-            Some(f) => {
-                let s = f
-                    .subscriber_builder()
-                    .history_request(1)
-                    .create()
-                    .map_err(|e| port_err(rig, "schema", e))?;
-                keep.push(Box::new(f));
-                Some(s)
-            }
-            None => None,
-        };
+        let buffer = events_f.static_config().subscriber_max_buffer_size();
+        // The events kept as history too: a panel opened mid-run shows the last changes.
+        let events = events_f
+            .subscriber_builder()
+            .buffer_size(buffer)
+            .create()
+            .map_err(|e| port_err(rig, "events", e))?;
+        let schema = schema_f
+            .subscriber_builder()
+            .history_request(1)
+            .create()
+            .map_err(|e| port_err(rig, "schema", e))?;
         self.ports = Some(Ports {
-            _telemetry: telemetry,
+            _factories: (telemetry, events_f, schema_f),
             samples,
             events,
             schema,
-            _keep: keep,
         });
         Ok(())
     }
@@ -147,12 +143,14 @@ impl Reader {
 
     fn drain(&mut self, p: &Ports) -> Result<(), TelemetryError> {
         let rig = self.rig.clone();
-        if let Some(s) = &p.schema {
-            while let Some(h) = s.receive().map_err(|e| port_err(&rig, "schema", e))? {
-                self.schema = RunSchema::from_header(&h.payload().as_str(), "schema").ok();
-                // Named traces from the next sample on.
-                self.traces = None;
-            }
+        while let Some(h) = p
+            .schema
+            .receive()
+            .map_err(|e| port_err(&rig, "schema", e))?
+        {
+            self.schema = RunSchema::from_header(&h.payload().as_str(), "schema").ok();
+            // Named traces from the next sample on.
+            self.renamed = true;
         }
         let shared = self.store.clone();
         let mut store = shared.lock().unwrap_or_else(|e| e.into_inner());
@@ -166,11 +164,13 @@ impl Reader {
             self.sample(&mut store, node, s.payload());
             self.last_sample_at = now;
         }
-        if let Some(ev) = &p.events {
-            while let Some(e) = ev.receive().map_err(|e| port_err(&rig, "events", e))? {
-                let e = *e.payload();
-                store.event(self.scope_event(&e));
-            }
+        while let Some(e) = p
+            .events
+            .receive()
+            .map_err(|e| port_err(&rig, "events", e))?
+        {
+            let e = *e.payload();
+            store.event(self.scope_event(&e));
         }
         // A paused stream (the daemon ended or stalls): show its last bucket.
         let pause =
@@ -196,10 +196,7 @@ impl Reader {
             store.samples_lost += s.seq - seq - 1;
         }
         let fits = self.traces.as_ref().is_some_and(|t| t.fits(s));
-        if restart || !fits {
-            if let Some(b) = self.envelope.flush() {
-                store.bucket(b);
-            }
+        if restart || !fits || self.renamed {
             let Some(counts) = crate::telemetry::logger::counts_of(s) else {
                 return; // another version: counted as seen, not shown
             };
@@ -208,17 +205,25 @@ impl Reader {
                 .as_ref()
                 .and_then(|h| Traces::from_schema(h, counts))
                 .unwrap_or_else(|| Traces::generic(counts));
-            if restart || store.signals != traces.meta {
+            if restart || !fits {
+                // Another run or other signals: a new time axis or other columns.
+                if let Some(b) = self.envelope.flush() {
+                    store.bucket(b);
+                }
                 store.new_run(traces.meta.clone());
-                if self.last.is_some() {
+                if restart && self.last.is_some() {
                     store.event(ScopeEvent {
                         t: s.t_ns as f64 / 1e9,
                         kind: "scope".into(),
                         text: format!("new run from seq {}", s.seq),
                     });
                 }
+            } else {
+                // The header came after the first samples: the same signals, named.
+                store.signals = traces.meta.clone();
             }
             self.traces = Some(traces);
+            self.renamed = false;
         }
         self.last = Some((node, s.seq, s.t_ns));
         store.state = LoopState::from_code(s.state)
