@@ -130,17 +130,10 @@ fn every_command_is_answered_and_refusals_say_why() {
     );
 }
 
-/// `rtd ctl reset` with the daemon's name of the latch (the controller's rig).
+/// `rtd ctl reset`: the latch and the owner lock are the controller's rig's, not the service
+/// name's.
 fn ctl_reset(d: &Daemon) -> (i32, serde_json::Value, String) {
-    // The latch and the owner lock are the controller's rig's, not the service name's.
-    let out = d
-        .ctl_command_of(common::RIG_NAME, &["reset"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    let v = serde_json::from_str(text.trim()).unwrap_or(serde_json::Value::Null);
-    let err = String::from_utf8_lossy(&out.stderr);
-    (out.status.code().unwrap_or(-1), v, format!("{text}{err}"))
+    d.ctl_of(common::RIG_NAME, &["reset"])
 }
 
 #[test]
@@ -247,12 +240,8 @@ fn reset_clears_a_latched_fault_and_the_next_start_runs() {
     );
 
     // Status names the latch (no daemon runs: exit 3).
-    let out = d
-        .ctl_command_of(common::RIG_NAME, &["status", "--timeout", "0.2"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(3));
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (code, s, text) = d.ctl_of(common::RIG_NAME, &["status", "--timeout", "0.2"]);
+    assert_eq!(code, 3, "{text}");
     let latched = s["latched"].as_str().expect("latched");
     assert!(
         latched.starts_with("fault at ") && latched.ends_with("joint limit"),

@@ -162,7 +162,12 @@ impl Daemon {
 
     /// Runs `rtd ctl ARGS`: its exit status and its JSON answer (`Null` when it printed none).
     pub fn ctl(&self, args: &[&str]) -> (i32, serde_json::Value, String) {
-        let out: Output = self.ctl_command(args).output().unwrap();
+        self.ctl_of(&self.rig.0, args)
+    }
+
+    /// [`Self::ctl`] for another rig name.
+    pub fn ctl_of(&self, rig: &str, args: &[&str]) -> (i32, serde_json::Value, String) {
+        let out: Output = self.ctl_command_of(rig, args).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout).into_owned();
         let v = serde_json::from_str(text.trim()).unwrap_or(serde_json::Value::Null);
         let err = String::from_utf8_lossy(&out.stderr).into_owned();
