@@ -1,6 +1,7 @@
 //! The offline design tool of flexarm.
 
 pub mod analysis;
+pub mod animate;
 pub mod cli;
 pub mod cmd;
 pub mod eval;

@@ -2,6 +2,7 @@
 //! prints the result (human text, or JSON with `--json`) and maps errors to exit codes
 //! (0 success, 2 bad input such as a malformed config; messages on stderr).
 
+pub mod animate;
 pub mod bode;
 pub mod evaluate;
 pub mod example;
