@@ -47,6 +47,8 @@ enum Command {
     Shapes(cmd::shapes::ShapesArgs),
     /// The arm of a run drawn with its bending shapes and payload, as an animated GIF.
     Animate(cmd::animate::AnimateArgs),
+    /// The main panel in the browser (runs the `panel` binary installed beside design).
+    Panel(cmd::panel::PanelArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -69,5 +71,6 @@ pub fn main() -> ExitCode {
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
         Command::Animate(a) => cmd::animate::run(a),
+        Command::Panel(a) => cmd::panel::run(a),
     }
 }

@@ -29,12 +29,13 @@ pub struct EvaluateArgs {
     pub json: bool,
 }
 
-#[derive(Serialize)]
-struct Report<'a> {
-    run: String,
-    metrics: &'a Metrics,
-    goals: Option<&'a [GoalRow]>,
-    pass: bool,
+/// A run judged: its metrics and, with goals, the table (the command's `--json` output).
+#[derive(Debug, Serialize)]
+pub struct Judged {
+    pub run: String,
+    pub metrics: Metrics,
+    pub goals: Option<Vec<GoalRow>>,
+    pub pass: bool,
 }
 
 /// Run the command; errors are printed to stderr.
@@ -47,6 +48,21 @@ pub fn run(args: EvaluateArgs) -> ExitCode {
 }
 
 fn evaluate(args: &EvaluateArgs) -> Result<bool, Box<dyn std::error::Error>> {
+    let j = judge(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        print!("{}", format_metrics(&j.run, &j.metrics));
+        if let Some(rows) = &j.goals {
+            println!();
+            print!("{}", eval::format_table(rows));
+        }
+    }
+    Ok(j.pass)
+}
+
+/// The metrics of the run and the goals' table: the command's work, for the CLI and the panel.
+pub fn judge(args: &EvaluateArgs) -> Result<Judged, Box<dyn std::error::Error>> {
     let goals = args.goals.as_deref().map(Goals::read).transpose()?;
     let noise = match &args.rig {
         Some(path) => eval::gauge_noise(&model::load_rig(path)?),
@@ -56,22 +72,12 @@ fn evaluate(args: &EvaluateArgs) -> Result<bool, Box<dyn std::error::Error>> {
     let metrics = eval::evaluate_with(&run, &noise)?;
     let rows = goals.map(|g| eval::check(&metrics, &g));
     let pass = rows.iter().flatten().all(|r| r.pass);
-    if args.json {
-        let report = Report {
-            run: run.path.clone(),
-            metrics: &metrics,
-            goals: rows.as_deref(),
-            pass,
-        };
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print!("{}", format_metrics(&run.path, &metrics));
-        if let Some(rows) = &rows {
-            println!();
-            print!("{}", eval::format_table(rows));
-        }
-    }
-    Ok(pass)
+    Ok(Judged {
+        run: run.path.clone(),
+        metrics,
+        goals: rows,
+        pass,
+    })
 }
 
 /// The metrics as text.

@@ -9,6 +9,7 @@ pub mod example;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
+pub mod panel;
 pub mod plot;
 pub mod pzmap;
 pub mod reduce;

@@ -75,8 +75,12 @@ pub struct SimulateArgs {
 
 pub fn run(args: SimulateArgs) -> ExitCode {
     match simulate_cmd(&args) {
-        Ok(0) => ExitCode::SUCCESS,
-        Ok(faults) => {
+        Ok(done) if done.faults == 0 => {
+            print!("{}", done.text);
+            ExitCode::SUCCESS
+        }
+        Ok(Simulated { text, faults, .. }) => {
+            print!("{text}");
             eprintln!(
                 "the controller faulted during the run (fault word {faults:#x}); outputs were held at 0 V"
             );
@@ -86,7 +90,17 @@ pub fn run(args: SimulateArgs) -> ExitCode {
     }
 }
 
-fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> {
+/// What a simulation wrote: the summary the command prints, its sample count and fault word.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    pub text: String,
+    pub samples: usize,
+    /// OR of every fault word seen (0: no fault).
+    pub faults: u32,
+}
+
+/// Simulate and write the run (and the plot): the command's whole work, for the CLI and the panel.
+pub fn simulate_cmd(args: &SimulateArgs) -> Result<Simulated, Box<dyn std::error::Error>> {
     let mut rig = model::load_rig(&args.rig)?;
     if let Some(n) = args.plant_modes {
         if !(1..=5).contains(&n) {
@@ -122,15 +136,15 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
     )?)?;
     let summary = simulate(&rig, &art, reference, &spec, &mut w)?;
     w.finish()?;
-    println!(
-        "{}: {} samples at {} s, {:.1} s simulated, feedforward {}",
+    let mut text = format!(
+        "{}: {} samples at {} s, {:.1} s simulated, feedforward {}\n",
         args.output.display(),
         summary.samples,
         art.ts,
         summary.samples as f64 * art.ts,
         summary.feedforward
     );
-    print!("{}", drive_report(&summary.drive, summary.samples));
+    text += &drive_report(&summary.drive, summary.samples);
     if let Some(plot_path) = &args.plot {
         let run = crate::run::Run::read(&args.output)?;
         let label = args
@@ -139,9 +153,13 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<u32, Box<dyn std::error::Error>> 
             .map_or("run".into(), |s| s.to_string_lossy().into_owned());
         let panels = crate::plot::time_panels(&[&run], &[label], &[])?;
         crate::plot::draw_time(&panels, plot_path)?;
-        println!("{}", plot_path.display());
+        text += &format!("{}\n", plot_path.display());
     }
-    Ok(summary.faults)
+    Ok(Simulated {
+        text,
+        samples: summary.samples,
+        faults: summary.faults,
+    })
 }
 
 /// The override must lie on the schedule's payload axis, as `rtd`'s payload command must.

@@ -48,15 +48,7 @@ pub struct SynthArgs {
 
 /// Run the command.
 pub fn run(args: SynthArgs) -> ExitCode {
-    let result = Design::load(&args.design).and_then(|design| match (&args.rig, &args.model) {
-        (Some(rig), _) => synth_rig_reduced(rig, &design, args.reduce),
-        (None, Some(model)) => synth_model(model, &design),
-        (None, None) => Err(SynthError::Parse {
-            path: "command line".into(),
-            message: "give a rig or --model".into(),
-        }),
-    });
-    let s = match result {
+    let s = match synthesise(&args) {
         Ok(s) => s,
         Err(
             e @ (SynthError::Numerics { .. }
@@ -78,6 +70,18 @@ pub fn run(args: SynthArgs) -> ExitCode {
         summary_json(&s, &args)
     } else {
         summary_text(&s, &args)
+    })
+}
+
+/// Load the design file and synthesise on the rig or the model (the artifact not yet written).
+pub fn synthesise(args: &SynthArgs) -> Result<Synthesis, SynthError> {
+    Design::load(&args.design).and_then(|design| match (&args.rig, &args.model) {
+        (Some(rig), _) => synth_rig_reduced(rig, &design, args.reduce),
+        (None, Some(model)) => synth_model(model, &design),
+        (None, None) => Err(SynthError::Parse {
+            path: "command line".into(),
+            message: "give a rig or --model".into(),
+        }),
     })
 }
 
