@@ -10,6 +10,8 @@ packages=(
   systemd         # systemd-analyze verifies the units
   fonts-dejavu-core  # the font the PNG plots are drawn with
   python3-pip
+  chromium        # the panel's headless-browser tests (panel/tests/browser.rs), driven over WebDriver
+  chromium-driver
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -167,8 +167,8 @@ async function simulate() {
   $("sim-result").textContent = s.text + (s.faults ? `\nfaulted: fault word ${s.faults}` : "");
   state.runs.sim = s.run;
   const last = Object.entries(s.run.last);
-  $("sim-last").innerHTML = `<tr><th>last row (t = ${s.run.t_last} s, ${s.run.rows} rows)</th>${last.map(([k]) => `<th>${k}</th>`).join("")}</tr>` +
-    `<tr><td></td>${last.map(([k, v]) => `<td id="last-${k}">${String(v)}</td>`).join("")}</tr>`;
+  $("sim-last").innerHTML = `<tr><th colspan="2">last row: t = ${s.run.t_last} s, ${s.run.rows} rows</th></tr>` +
+    last.map(([k, v]) => `<tr><th>${k}</th><td id="last-${k}">${String(v)}</td></tr>`).join("");
   $("sim-last").dataset.rows = s.run.rows;
   drawRuns();
 }

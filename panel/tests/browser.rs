@@ -1,0 +1,263 @@
+//! The panel in a real headless browser (Debian's chromium through chromedriver): load it,
+//! change a weight and synthesise, simulate and see the plot drawn with the values of
+//! `design simulate` for the same inputs, play the animation and check the drawn tip against the
+//! run's tip angle. With FLEXARM_PANEL_SCREENSHOTS=DIR each section is also saved as DIR/<id>.png
+//! (scripts/panel-screenshots.sh writes docs/panel/).
+
+#[path = "support/webdriver.rs"]
+mod webdriver;
+
+use flexarm_tests::{config, workspace_bin};
+use panel::server::{Running, serve};
+use panel::trust::Trust;
+use panel::work::Workspace;
+use serde_json::Value;
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use webdriver::Browser;
+
+struct TempDir(PathBuf);
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+struct Server(Option<Running>);
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(r) = self.0.take() {
+            r.stop();
+        }
+    }
+}
+
+fn start_panel(dir: &Path, daemon: Option<String>) -> (Server, String) {
+    let lo = IpAddr::V4(Ipv4Addr::LOCALHOST);
+    let ws = Workspace::new(&config(""), &dir.join("work"), daemon).unwrap();
+    let r = serve(
+        SocketAddr::new(lo, 0),
+        Trust::new(lo, false, None).unwrap(),
+        ws,
+    )
+    .unwrap();
+    let url = format!("http://{}/", r.addr);
+    (Server(Some(r)), url)
+}
+
+fn temp(tag: &str) -> TempDir {
+    let d = std::env::temp_dir().join(flexarm_tests::unique_name(&format!("flexarm-{tag}")));
+    std::fs::create_dir_all(&d).unwrap();
+    TempDir(d)
+}
+
+fn screenshot(b: &Browser, id: &str) {
+    if let Ok(dir) = std::env::var("FLEXARM_PANEL_SCREENSHOTS") {
+        let png = b.screenshot(&format!("#{id}"));
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "a PNG of #{id}");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(Path::new(&dir).join(format!("{id}.png")), png).unwrap();
+    }
+}
+
+/// The polyline points of an SVG element, as numbers.
+fn points(b: &Browser, css: &str) -> Vec<[f64; 2]> {
+    let s = b.js(
+        "const e = document.querySelector(arguments[0]); return e ? e.getAttribute('points') : '';",
+        vec![Value::from(css)],
+    );
+    s.as_str()
+        .unwrap_or("")
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').expect("x,y");
+            [x.parse().unwrap(), y.parse().unwrap()]
+        })
+        .collect()
+}
+
+fn design_cli(args: &[&str]) -> String {
+    let out = Command::new(workspace_bin("design"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "design {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn synthesise_simulate_plot_and_animate_in_the_browser() {
+    let dir = temp("panel-browser");
+    let (_server, url) = start_panel(&dir.0, None);
+    let work = dir.0.join("work");
+    let b = Browser::start();
+    b.goto(&url);
+    // The page loads the first rig (rig1dof-horizontal) and its design file by itself.
+    b.wait_for("document.querySelector('#d-weights-q_p')", 60);
+    b.wait_for("document.querySelector('#shapes-svg polyline.series')", 60);
+    assert!(b.text("#model-info").contains("rig1dof-horizontal"));
+    screenshot(&b, "model");
+
+    // A weight changed on the page reaches the design file the CLI reads.
+    b.type_into("#d-weights-q_p", "900");
+    b.click("#synth");
+    b.wait_for(
+        "document.querySelector('#synth-result').dataset.worstRho",
+        120,
+    );
+    let design_toml = std::fs::read_to_string(work.join("design.toml")).unwrap();
+    let table: toml::Table = design_toml.parse().unwrap();
+    let q_p = &table["weights"]["q_p"];
+    let q_p = q_p.as_float().or(q_p.as_integer().map(|i| i as f64));
+    assert_eq!(q_p, Some(900.0), "{design_toml}");
+    // `design synth` on that file certifies the same worst ρ the page shows, and it differs
+    // from the shipped weights' (so the edit took effect).
+    let rig = config("rig1dof-horizontal.toml");
+    let rig_s = rig.to_str().unwrap();
+    let cli_ctl = dir.0.join("cli-ctl.bin");
+    let synth = |design: &Path| -> f64 {
+        let out = design_cli(&[
+            "synth",
+            rig_s,
+            "--design",
+            design.to_str().unwrap(),
+            "-o",
+            cli_ctl.to_str().unwrap(),
+            "--json",
+        ]);
+        serde_json::from_str::<Value>(&out).unwrap()["worst_rho"]
+            .as_f64()
+            .unwrap()
+    };
+    let shown: f64 = b
+        .js(
+            "return document.querySelector('#synth-result').dataset.worstRho",
+            vec![],
+        )
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(shown, synth(&work.join("design.toml")));
+    assert_ne!(shown, synth(&config("design-1dof.toml")));
+    synth(&work.join("design.toml"));
+    screenshot(&b, "design");
+
+    // Simulate from the page; `design simulate` with the same inputs writes the same run.
+    let reference = "r2r:0.5,0.55@0.2";
+    b.type_into("#ref-spec", reference);
+    b.type_into("#duration", "1");
+    b.click("#simulate");
+    b.wait_for("document.querySelector('#sim-last').dataset.rows", 120);
+    let cli_run = dir.0.join("cli-run.csv");
+    design_cli(&[
+        "simulate",
+        rig_s,
+        "--controller",
+        cli_ctl.to_str().unwrap(),
+        "--reference",
+        reference,
+        "--duration",
+        "1",
+        "--seed",
+        "1",
+        "-o",
+        cli_run.to_str().unwrap(),
+    ]);
+    let cli_text = std::fs::read_to_string(&cli_run).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(work.join("sim.csv")).unwrap(),
+        cli_text,
+        "the panel's run is the CLI's, byte for byte"
+    );
+    let run = design::run::Run::read(&cli_run).unwrap();
+    assert!(b.text("#sim-last").contains(&format!("{} rows", run.len())));
+    for col in ["yc_tip1", "true_tip1", "u_u1", "pot1", "ref_tip1"] {
+        let shown: f64 = b.text(&format!("#last-{col}")).parse().unwrap();
+        assert_eq!(shown, *run.column(col).unwrap().last().unwrap(), "{col}");
+    }
+    // The time plot is drawn: the tip's line spans the run and reaches the target.
+    let tip = points(&b, "#plot-time polyline[data-label='sim true_tip1']");
+    assert!(tip.len() > 500, "{} points", tip.len());
+    let (x0, x1) = (tip[0][0], tip[tip.len() - 1][0]);
+    assert!(x1 - x0 > 400.0, "the line spans the plot: {x0}..{x1}");
+    b.click("#draw-analysis");
+    b.wait_for("document.querySelector('#plot-pz g.series path')", 60);
+    assert!(points(&b, "#plot-bode polyline.series").len() > 100);
+    screenshot(&b, "reference");
+    screenshot(&b, "plots");
+
+    b.click("#evaluate");
+    b.wait_for("document.querySelector('#eval-verdict')", 60);
+    screenshot(&b, "commands");
+
+    // The animation at true scale: frames advance when playing, and the drawn tip at a frame is
+    // the run's tip angle at that time (θ_b + atan(w/L) against θ_b + w/L: within |w/L|³/3).
+    b.type_into("#anim-exaggerate", "1");
+    b.click("#anim-load");
+    b.wait_for(
+        "document.querySelector('#anim-a').dataset.frame !== undefined",
+        60,
+    );
+    b.click("#anim-play");
+    b.wait_for(
+        "parseInt(document.querySelector('#anim-a').dataset.frame) >= 5",
+        30,
+    );
+    b.click("#anim-pause");
+    let check_frame = |b: &Browser| {
+        let t: f64 = b
+            .js("return document.querySelector('#anim-a').dataset.t", vec![])
+            .as_str()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let line = points(b, "#anim-a-link0");
+        let [x, y] = *line.last().unwrap();
+        let drawn = y.atan2(x);
+        let row = run
+            .time()
+            .iter()
+            .position(|&s| s == t)
+            .expect("a row at the frame's time");
+        let tip = run.column("yc_tip1").unwrap()[row];
+        let theta_b = run.column("xhat_theta_b1").unwrap()[row];
+        let bound = (drawn - theta_b).tan().abs().powi(3) / 3.0 + 1e-12;
+        assert!(
+            (drawn - tip).abs() <= bound,
+            "t = {t}: drawn {drawn}, run {tip}"
+        );
+        (drawn - theta_b).abs()
+    };
+    check_frame(&b);
+    // Scrub to the middle of the move, where the link bends most.
+    b.js(
+        "const s = document.querySelector('#anim-scrub'); s.value = 8; s.dispatchEvent(new Event('input'));",
+        vec![],
+    );
+    assert_eq!(
+        b.js(
+            "return document.querySelector('#anim-a').dataset.frame",
+            vec![]
+        ),
+        Value::from("8")
+    );
+    assert!(check_frame(&b) > 1e-4, "the drawn link bends");
+    // Two runs side by side: B draws the same run's truth.
+    b.js(
+        "document.querySelector('#anim-run-b').value = 'sim'; document.querySelector('#anim-exaggerate').value = 10;",
+        vec![],
+    );
+    b.click("#anim-load");
+    b.wait_for("document.querySelector('#anim-b-link0')", 30);
+    b.js(
+        "const s = document.querySelector('#anim-scrub'); s.value = 9; s.dispatchEvent(new Event('input'));",
+        vec![],
+    );
+    screenshot(&b, "animation");
+}
