@@ -19,7 +19,10 @@ function drawScope() {
 
 function drawLatency(bins) {
   const x = [], y = [];
-  for (const b of bins) { x.push(b.lo, b.hi); y.push(b.count, b.count); }
+  // Up to the last bin with a count: the tail of empty bins would squeeze the distribution.
+  let n = bins.length;
+  while (n > 0 && bins[n - 1].count === 0) n--;
+  for (const b of bins.slice(0, n)) { x.push(b.lo, b.hi); y.push(b.count, b.count); }
   plot($("scope-latency"), { series: [{ x, y, label: "wake-up latency [µs] (count)" }], xlabel: "latency [µs]", ylabel: "count", empty: "no latency yet" });
 }
 

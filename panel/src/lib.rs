@@ -18,6 +18,5 @@ pub mod assets;
 pub mod cli;
 pub mod daemon;
 pub mod server;
-mod standin;
 pub mod trust;
 pub mod work;

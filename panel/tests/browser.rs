@@ -261,3 +261,123 @@ fn synthesise_simulate_plot_and_animate_in_the_browser() {
     );
     screenshot(&b, "animation");
 }
+
+/// The daemon's telemetry services, removed even when the test fails.
+struct Services(String);
+impl Drop for Services {
+    fn drop(&mut self) {
+        // SAFETY: the daemon of this name has been killed by now (the Kill guard drops first);
+        // nobody else uses its unique name.
+        let _ = unsafe { rtd::telemetry::services::force_remove_rig(&self.0) };
+    }
+}
+
+/// A child killed and reaped on drop.
+struct Kill(std::process::Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn the_scope_follows_rtd_sim_and_the_stop_button_ends_it_safe() {
+    let dir = temp("panel-scope");
+    let name = flexarm_tests::unique_name("panel-scope");
+    let _services = Services(name.clone());
+    let ctl_bin = dir.0.join("ctl.bin");
+    let art = flexarm_tests::synthesise_coarse("rig1dof-horizontal.toml", "design-1dof.toml", 3);
+    ctl::save(&ctl_bin, &art).unwrap();
+    let stats = dir.0.join("stats.json");
+    let mut rtd = Command::new(workspace_bin("rtd"));
+    rtd.arg("--controller")
+        .arg(&ctl_bin)
+        .arg("--sim")
+        .arg(config("rig1dof-horizontal.toml"))
+        .args([
+            "--telemetry-name",
+            &name,
+            "--allow-non-rt",
+            "--wait-for-start",
+        ])
+        .args(["--duration", "120", "--reference", "sine:0.3,0.5"])
+        // A shared machine is not a PREEMPT_RT lab PC: the test is about the panel.
+        .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"])
+        .arg("--state-dir")
+        .arg(dir.0.join("state"))
+        .arg("--lock-dir")
+        .arg(dir.0.join("lock"))
+        .arg("--stats-json")
+        .arg(&stats)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(dir.0.join("rtd.err")).unwrap())
+        .env("RUST_LOG", "warn");
+    if unsafe { libc::geteuid() } == 0 {
+        rtd.arg("--allow-root");
+    }
+    let mut daemon = Kill(rtd.spawn().unwrap());
+    let (_server, url) = start_panel(&dir.0, Some(name.clone()));
+    let b = Browser::start();
+    b.goto(&url);
+    b.wait_for(
+        &format!("document.querySelector('#daemon-name').value === '{name}'"),
+        60,
+    );
+    b.click("#scope-connect");
+    b.wait_for(
+        "document.querySelector('#scope-state').textContent === 'armed'",
+        60,
+    );
+    // Run through the daemon, then watch the samples advance.
+    b.click("#ctl-start");
+    b.wait_for(
+        "document.querySelector('#ctl-answer').textContent.startsWith('start: accepted')",
+        30,
+    );
+    let seen = |b: &Browser| -> u64 { b.text("#scope-seen").parse().unwrap() };
+    b.wait_for(
+        "document.querySelector('#scope-state').textContent === 'running'",
+        30,
+    );
+    let first = seen(&b);
+    b.wait_for(
+        &format!("parseInt(document.querySelector('#scope-seen').textContent) > {first} + 500"),
+        30,
+    );
+    b.wait_for("document.querySelector('#scope-tip polygon.series')", 30);
+    b.wait_for(
+        "document.querySelector('#scope-latency polyline.series')",
+        30,
+    );
+    let lost: u64 = b.text("#scope-lost").parse().unwrap();
+    assert!(lost <= seen(&b), "lost {lost}");
+    screenshot(&b, "scope");
+
+    b.click("#ctl-stop");
+    b.wait_for(
+        "document.querySelector('#ctl-answer').textContent.startsWith('stop: accepted')",
+        30,
+    );
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let code = loop {
+        if let Some(s) = daemon.0.try_wait().unwrap() {
+            break s.code();
+        }
+        assert!(
+            std::time::Instant::now() < end,
+            "rtd did not end after stop"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let err = std::fs::read_to_string(dir.0.join("rtd.err")).unwrap_or_default();
+    assert_eq!(code, Some(0), "{err}");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["final_state"], "safe", "{s}");
+    b.wait_for(
+        "document.querySelector('#scope-state').textContent === 'safe'",
+        30,
+    );
+    b.wait_for("[...document.querySelectorAll('#scope-events li')].some(li => li.textContent.includes('stop'))", 30);
+    screenshot(&b, "scope");
+}
