@@ -4,7 +4,9 @@ mod analysis;
 mod ctl;
 mod design_file;
 mod model_view;
-mod runs;
+pub mod runs;
+
+pub use runs::series_of;
 
 use crate::server::Reply;
 use crate::work::Workspace;
