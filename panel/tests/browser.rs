@@ -248,7 +248,7 @@ fn synthesise_simulate_plot_and_animate_in_the_browser() {
         Value::from("8")
     );
     assert!(check_frame(&b) > 1e-4, "the drawn link bends");
-    // Two runs side by side: B draws the same run's truth.
+    // Two runs side by side (B: the same run again; an uploaded experiment in use).
     b.js(
         "document.querySelector('#anim-run-b').value = 'sim'; document.querySelector('#anim-exaggerate').value = 10;",
         vec![],
