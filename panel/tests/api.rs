@@ -2,9 +2,12 @@
 //! syntax and change the physics the model section shows; bad input is refused naming what is
 //! wrong; the plotted series keep each bucket's extremes.
 
+#[path = "support/guards.rs"]
+mod guards;
 #[path = "support/http.rs"]
 mod http;
 
+use guards::{Server, TempDir};
 use http::request;
 use panel::server::serve;
 use panel::trust::Trust;
@@ -12,13 +15,6 @@ use panel::work::Workspace;
 use serde_json::Value;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::Path;
-
-struct TempDir(std::path::PathBuf);
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn post(a: SocketAddr, path: &str, body: &str) -> (u16, Value) {
     let (code, text) = request(a, "POST", path, &[], body);
@@ -33,17 +29,19 @@ fn first_hz(v: &Value) -> f64 {
 
 #[test]
 fn an_override_changes_the_model_and_bad_ones_are_named() {
-    let dir = TempDir(std::env::temp_dir().join(flexarm_tests::unique_name("flexarm-panel-api")));
+    let dir = TempDir::new("panel-api");
     let lo = IpAddr::V4(Ipv4Addr::LOCALHOST);
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     let ws = Workspace::new(&configs, &dir.0, None).unwrap();
-    let r = serve(
-        SocketAddr::new(lo, 0),
-        Trust::new(lo, false, None).unwrap(),
-        ws,
-    )
-    .unwrap();
-    let a = r.addr;
+    let r = Server(Some(
+        serve(
+            SocketAddr::new(lo, 0),
+            Trust::new(lo, false, None).unwrap(),
+            ws,
+        )
+        .unwrap(),
+    ));
+    let a = r.addr();
     let (code, base) = post(a, "/api/rig", r#"{"rig": "rig1dof-horizontal.toml"}"#);
     assert_eq!(code, 200, "{base}");
     // A thicker link is stiffer (EI ∝ t³) more than it is heavier (∝ t): its mode rises.
@@ -94,7 +92,6 @@ fn an_override_changes_the_model_and_bad_ones_are_named() {
     let (code, v) = post(a, "/api/synth", "not json");
     assert_eq!(code, 400);
     assert!(v["error"].as_str().unwrap().contains("JSON"), "{v}");
-    r.stop();
 }
 
 #[test]

@@ -4,34 +4,21 @@
 //! run's tip angle. With FLEXARM_PANEL_SCREENSHOTS=DIR each section is also saved as DIR/<id>.png
 //! (scripts/panel-screenshots.sh writes docs/panel/).
 
+#[path = "support/guards.rs"]
+mod guards;
 #[path = "support/webdriver.rs"]
 mod webdriver;
 
 use flexarm_tests::{config, workspace_bin};
-use panel::server::{Running, serve};
+use guards::{Kill, Server, TempDir};
+use panel::server::serve;
 use panel::trust::Trust;
 use panel::work::Workspace;
 use serde_json::Value;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use webdriver::Browser;
-
-struct TempDir(PathBuf);
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-struct Server(Option<Running>);
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(r) = self.0.take() {
-            r.stop();
-        }
-    }
-}
 
 fn start_panel(dir: &Path, daemon: Option<String>) -> (Server, String) {
     let lo = IpAddr::V4(Ipv4Addr::LOCALHOST);
@@ -44,12 +31,6 @@ fn start_panel(dir: &Path, daemon: Option<String>) -> (Server, String) {
     .unwrap();
     let url = format!("http://{}/", r.addr);
     (Server(Some(r)), url)
-}
-
-fn temp(tag: &str) -> TempDir {
-    let d = std::env::temp_dir().join(flexarm_tests::unique_name(&format!("flexarm-{tag}")));
-    std::fs::create_dir_all(&d).unwrap();
-    TempDir(d)
 }
 
 fn screenshot(b: &Browser, id: &str) {
@@ -92,7 +73,7 @@ fn design_cli(args: &[&str]) -> String {
 
 #[test]
 fn synthesise_simulate_plot_and_animate_in_the_browser() {
-    let dir = temp("panel-browser");
+    let dir = TempDir::new("panel-browser");
     let (_server, url) = start_panel(&dir.0, None);
     let work = dir.0.join("work");
     let b = Browser::start();
@@ -272,18 +253,9 @@ impl Drop for Services {
     }
 }
 
-/// A child killed and reaped on drop.
-struct Kill(std::process::Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn the_scope_follows_rtd_sim_and_the_stop_button_ends_it_safe() {
-    let dir = temp("panel-scope");
+    let dir = TempDir::new("panel-scope");
     let name = flexarm_tests::unique_name("panel-scope");
     let _services = Services(name.clone());
     let ctl_bin = dir.0.join("ctl.bin");

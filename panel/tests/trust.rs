@@ -2,47 +2,19 @@
 //! rebinding, Origin against cross-site posts), a token on every request but stop once one is
 //! configured, a remote bind only with --allow-remote and a private token file, stop always.
 
+#[path = "support/guards.rs"]
+mod guards;
 #[path = "support/http.rs"]
 mod http;
 
+use guards::{Server, TempDir};
 use http::request;
-use panel::server::{Running, serve};
+use panel::server::serve;
 use panel::trust::{Trust, TrustError};
 use panel::work::Workspace;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
-
-/// A temporary folder removed on drop (also when a test fails).
-struct TempDir(PathBuf);
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let p = std::env::temp_dir().join(format!("flexarm-panel-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// A server stopped on drop.
-struct Server(Option<Running>);
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(r) = self.0.take() {
-            r.stop();
-        }
-    }
-}
-impl Server {
-    fn addr(&self) -> SocketAddr {
-        self.0.as_ref().unwrap().addr
-    }
-}
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
