@@ -229,3 +229,47 @@ fn truth_of_a_plant_with_more_modes_is_drawn_with_all_of_them() {
     assert_eq!(with_file.frames, with_plant.frames);
     assert_tip_drawn_at_run_angle("rig1dof-horizontal.toml", &run, &opts);
 }
+
+#[test]
+fn the_command_writes_a_gif_and_refuses_another_format() {
+    let dir = std::env::temp_dir().join(format!("flexarm-animate-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ctl_bin = dir.join("ctl.bin");
+    ctl::save(&ctl_bin, art_1dof()).unwrap();
+    let design = env!("CARGO_BIN_EXE_design");
+    let rig = cfg("rig1dof-horizontal.toml");
+    let run = dir.join("run.csv");
+    let sim = std::process::Command::new(design)
+        .arg("simulate")
+        .arg(&rig)
+        .arg("--controller")
+        .arg(&ctl_bin)
+        .args(["--reference", "step:0.2", "--duration", "0.4", "-o"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(sim.status.success());
+    let animate = |out: &str| {
+        std::process::Command::new(design)
+            .arg("animate")
+            .arg(&run)
+            .arg("--rig")
+            .arg(&rig)
+            .args(["--size", "100", "-o"])
+            .arg(dir.join(out))
+            .output()
+            .unwrap()
+    };
+    let ok = animate("arm.gif");
+    let text = String::from_utf8_lossy(&ok.stdout).into_owned();
+    let bad = animate("arm.svg");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(text.contains("10 frames"), "{text}");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(".gif"));
+}

@@ -70,6 +70,16 @@ fn animate_cmd(args: &AnimateArgs) -> Result<String, Box<dyn std::error::Error>>
         return Ok(serde_json::to_string(&anim)?);
     }
     let out = args.output.as_ref().ok_or("give -o FILE.gif or --json")?;
+    let gif = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    if !gif {
+        return Err(format!(
+            "-o {}: expected a .gif file (or --json for the frames)",
+            out.display()
+        )
+        .into());
+    }
     draw_gif(&anim, out, (args.size, args.size))?;
     Ok(format!("{}: {} frames", out.display(), anim.frames.len()))
 }
