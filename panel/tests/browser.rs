@@ -167,6 +167,17 @@ fn synthesise_simulate_plot_and_animate_in_the_browser() {
     assert!(tip.len() > 500, "{} points", tip.len());
     let (x0, x1) = (tip[0][0], tip[tip.len() - 1][0]);
     assert!(x1 - x0 > 400.0, "the line spans the plot: {x0}..{x1}");
+    // An experiment run uploaded (here `design simulate`'s own file) is overlaid on the
+    // simulation: the same data, the same line.
+    b.send_keys("#upload-exp", cli_run.to_str().unwrap());
+    b.wait_for(
+        "document.querySelector(\"#plot-time polyline[data-label='exp true_tip1']\")",
+        60,
+    );
+    assert_eq!(
+        points(&b, "#plot-time polyline[data-label='exp true_tip1']"),
+        tip
+    );
     b.click("#draw-analysis");
     b.wait_for("document.querySelector('#plot-pz g.series path')", 60);
     assert!(points(&b, "#plot-bode polyline.series").len() > 100);
@@ -229,13 +240,14 @@ fn synthesise_simulate_plot_and_animate_in_the_browser() {
         Value::from("8")
     );
     assert!(check_frame(&b) > 1e-4, "the drawn link bends");
-    // Two runs side by side (B: the same run again; an uploaded experiment in use).
+    // Two runs side by side: the simulation and the uploaded experiment.
     b.js(
-        "document.querySelector('#anim-run-b').value = 'sim'; document.querySelector('#anim-exaggerate').value = 10;",
+        "document.querySelector('#anim-run-b').value = 'exp'; document.querySelector('#anim-exaggerate').value = 10;",
         vec![],
     );
     b.click("#anim-load");
     b.wait_for("document.querySelector('#anim-b-link0')", 30);
+    assert_eq!(points(&b, "#anim-a-link0"), points(&b, "#anim-b-link0"));
     b.js(
         "const s = document.querySelector('#anim-scrub'); s.value = 9; s.dispatchEvent(new Event('input'));",
         vec![],

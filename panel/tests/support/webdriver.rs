@@ -173,6 +173,16 @@ impl Browser {
         );
     }
 
+    /// Type into an element as it is (a file input takes a path this way).
+    pub fn send_keys(&self, css: &str, text: &str) {
+        let e = self.find(css);
+        self.call(
+            "POST",
+            &format!("/element/{e}/value"),
+            Some(json!({ "text": text })),
+        );
+    }
+
     pub fn text(&self, css: &str) -> String {
         let e = self.find(css);
         self.call("GET", &format!("/element/{e}/text"), None)
