@@ -365,3 +365,12 @@ fn the_scope_follows_rtd_sim_and_the_stop_button_ends_it_safe() {
     b.wait_for("[...document.querySelectorAll('#scope-events li')].some(li => li.textContent.includes('stop'))", 30);
     screenshot(&b, "scope");
 }
+
+#[test]
+fn chromedriver_on_a_taken_port_gives_way_to_another() {
+    let held = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = held.local_addr().unwrap().port();
+    assert!(Browser::spawn_driver(port).is_none());
+    drop(held);
+    assert!(Browser::spawn_driver(port).is_some());
+}

@@ -38,30 +38,11 @@ impl Browser {
                 "{bin} is missing: scripts/setup.sh installs chromium and chromium-driver"
             );
         }
-        let port = free_port();
-        let profile =
-            std::env::temp_dir().join(format!("flexarm-chromium-{}-{port}", std::process::id()));
-        use std::os::unix::process::CommandExt;
-        let driver = Command::new(CHROMEDRIVER)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            // Its own process group: chromium and its helpers die with it on drop.
-            .process_group(0)
-            .spawn()
-            .expect("start chromedriver");
-        let agent: ureq::Agent = ureq::Agent::config_builder()
-            .http_status_as_error(false)
-            .timeout_global(Some(Duration::from_secs(60)))
-            .build()
-            .into();
-        let mut b = Browser {
-            driver,
-            base: format!("http://127.0.0.1:{port}"),
-            agent,
-            profile,
-        };
-        b.wait_ready();
+        // The port is free when chosen; should another process take it before chromedriver
+        // does, chromedriver exits and another port is tried.
+        let mut b = (0..3)
+            .find_map(|_| Browser::spawn_driver(free_port()))
+            .expect("chromedriver did not start on three free ports");
         let caps = json!({ "capabilities": { "alwaysMatch": {
             "browserName": "chrome",
             "goog:chromeOptions": {
@@ -81,14 +62,44 @@ impl Browser {
         b
     }
 
-    fn wait_ready(&mut self) {
+    /// chromedriver on `port`, ready; None if it exited (the port was taken).
+    pub fn spawn_driver(port: u16) -> Option<Browser> {
+        use std::os::unix::process::CommandExt;
+        let driver = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            // Its own process group: chromium and its helpers die with it on drop.
+            .process_group(0)
+            .spawn()
+            .expect("start chromedriver");
+        let agent: ureq::Agent = ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .timeout_global(Some(Duration::from_secs(60)))
+            .build()
+            .into();
+        let mut b = Browser {
+            driver,
+            base: format!("http://127.0.0.1:{port}"),
+            agent,
+            profile: std::env::temp_dir()
+                .join(format!("flexarm-chromium-{}-{port}", std::process::id())),
+        };
+        // Asked briefly: whatever else holds the port may accept and never answer.
+        let status: ureq::Agent = ureq::Agent::config_builder()
+            .timeout_global(Some(Duration::from_millis(500)))
+            .build()
+            .into();
         let deadline = Instant::now() + Duration::from_secs(30);
         loop {
-            if let Ok(mut r) = self.agent.get(format!("{}/status", self.base)).call()
+            if let Ok(mut r) = status.get(format!("{}/status", b.base)).call()
                 && let Ok(v) = r.body_mut().read_json::<Value>()
                 && v["value"]["ready"] == true
             {
-                return;
+                return Some(b);
+            }
+            if b.driver.try_wait().ok().flatten().is_some() {
+                return None;
             }
             assert!(Instant::now() < deadline, "chromedriver not ready in 30 s");
             std::thread::sleep(Duration::from_millis(100));
