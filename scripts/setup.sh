@@ -11,6 +11,8 @@ packages=(
   fonts-dejavu-core  # the font the PNG plots are drawn with
   python3-pip
   jq              # the --help examples pipe JSON through it (design/tests/help_examples.rs)
+  chromium        # the panel's headless-browser tests (panel/tests/browser.rs), driven over WebDriver
+  chromium-driver
 )
 missing=()
 for p in "${packages[@]}"; do

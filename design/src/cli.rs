@@ -51,6 +51,10 @@ enum Command {
     Completions(cmd::shell::CompletionsArgs),
     /// Man pages of `design` and each of its commands.
     Man(cmd::shell::ManArgs),
+    /// The arm of a run drawn with its bending shapes and payload, as an animated GIF.
+    Animate(cmd::animate::AnimateArgs),
+    /// The main panel in the browser (runs the `panel` binary installed beside design).
+    Panel(cmd::panel::PanelArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -75,5 +79,7 @@ pub fn main() -> ExitCode {
         Command::Shapes(a) => cmd::shapes::run(a),
         Command::Completions(a) => cmd::shell::completions(Cli::command(), &a),
         Command::Man(a) => cmd::shell::man(Cli::command(), &a),
+        Command::Animate(a) => cmd::animate::run(a),
+        Command::Panel(a) => cmd::panel::run(a),
     }
 }

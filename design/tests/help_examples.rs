@@ -145,6 +145,43 @@ fn sh(dir: &Path, line: &str) {
     );
 }
 
+/// A serving example (`design panel …`) runs when it answers on its port (`--port`, else the
+/// panel's 8017) within a bounded time; it is stopped then.
+fn serves(dir: &Path, line: &str) {
+    let port: u16 = line
+        .split_whitespace()
+        .skip_while(|w| *w != "--port")
+        .nth(1)
+        .map_or(8017, |p| p.parse().unwrap());
+    let bin = Path::new(design()).parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut child = Command::new("sh")
+        .args(["-c", &format!("exec {line}")])
+        .current_dir(dir)
+        .env("PATH", path)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let answered = loop {
+        if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            break true;
+        }
+        if std::time::Instant::now() > deadline || child.try_wait().unwrap().is_some() {
+            break false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(answered, "`{line}` did not serve on port {port}");
+}
+
 #[test]
 fn the_example_parser_joins_continuations_and_stops_at_a_blank_line() {
     let text = "Usage: x\n\nExamples:\n  design a b \\\n      --c d\n  design e   # why\n\nJSON keys: design f\n";
@@ -162,7 +199,11 @@ fn every_help_example_runs() {
     }
     for text in &texts {
         for line in examples(text) {
-            sh(dir, &line);
+            if line.starts_with("design panel") {
+                serves(dir, &line);
+            } else {
+                sh(dir, &line);
+            }
             ran.push(line);
         }
     }
