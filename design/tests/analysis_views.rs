@@ -86,75 +86,7 @@ fn design_in(dir: &Path, args: &[&str]) -> std::process::Output {
         .expect("run design")
 }
 
-/// The `design …` lines after "Examples:" in a command's --help.
-fn examples(cmd: &str) -> Vec<Vec<String>> {
-    let out = design_in(Path::new("."), &[cmd, "--help"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    let after = text
-        .split("Examples:")
-        .nth(1)
-        .unwrap_or_else(|| panic!("{cmd}: no examples"));
-    after
-        .lines()
-        .map(str::trim)
-        .skip_while(|l| l.is_empty())
-        .take_while(|l| l.starts_with("design "))
-        .map(|l| l.split_whitespace().skip(1).map(String::from).collect())
-        .collect()
-}
-
-#[test]
-fn every_help_example_of_the_analysis_commands_runs() {
-    let dir = std::env::temp_dir().join(format!("flexarm-analysis-help-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::os::unix::fs::symlink(cfg(""), dir.join("configs")).ok();
-    // The controller the pzmap example reads.
-    let out = design_in(
-        &dir,
-        &[
-            "synth",
-            "configs/rig1dof-horizontal.toml",
-            "--design",
-            "configs/design-1dof.toml",
-            "-o",
-            "ctl.bin",
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    for cmd in ["zeros", "bode", "reduce", "pzmap", "shapes"] {
-        let ex = examples(cmd);
-        assert!(!ex.is_empty(), "{cmd}");
-        for args in ex {
-            let out = design_in(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
-            assert!(
-                out.status.success() && !out.stdout.is_empty(),
-                "design {}: {}",
-                args.join(" "),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            if args.iter().any(|a| a == "--json") {
-                serde_json::from_slice::<serde_json::Value>(&out.stdout)
-                    .unwrap_or_else(|e| panic!("design {}: {e}", args.join(" ")));
-            }
-            // A figure named in the example was written.
-            if let Some(k) = args.iter().position(|a| a == "-o") {
-                let f = dir.join(&args[k + 1]);
-                assert!(
-                    std::fs::metadata(&f)
-                        .map(|m| m.len() > 1000)
-                        .unwrap_or(false),
-                    "{f:?}"
-                );
-            }
-        }
-    }
-    std::fs::remove_dir_all(&dir).ok();
-}
+// Every example of these commands' --help runs in tests/help_examples.rs, with the rest.
 
 #[test]
 fn bad_input_exits_2_naming_the_value() {

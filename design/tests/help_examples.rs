@@ -96,7 +96,7 @@ fn sandbox() -> Scratch {
     for prep in [
         "design synth configs/rig1dof-horizontal.toml --design configs/design-1dof.toml -o ctl.bin",
         "design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --reference \"seq:hold;r2r:0.5,0.55@0.5;r2r:0,0.55@3\" --duration 6 -o run.csv",
-        "cp run.csv sim.csv && cp run.csv exp.csv",
+        "cp run.csv sim.csv && cp run.csv exp.csv && cp run.csv other.csv",
         "design linearize configs/rig1dof-horizontal.toml --json > ss.json",
     ] {
         sh(&dir, prep);
@@ -124,7 +124,40 @@ fn own_design(dir: &Path) -> String {
     shipped.replace("[noise]\n", &format!("[noise]\nr_v = {r_v:?}\n"))
 }
 
-fn sh(dir: &Path, line: &str) {
+/// A directory of its own for one command's examples (they overwrite `ctl.bin`, `run.csv`, …):
+/// the sandbox's files copied, its configs linked.
+fn fresh_copy(base: &Path, k: usize) -> PathBuf {
+    let dir = base.join(format!("examples-{k}"));
+    std::fs::create_dir_all(dir.join("docs/figures")).unwrap();
+    std::os::unix::fs::symlink(base.join("configs"), dir.join("configs")).unwrap();
+    for entry in std::fs::read_dir(base).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    dir
+}
+
+/// What an example promised: JSON on stdout when it asks for `--json` (and pipes nowhere), and
+/// the file it names after `-o`.
+fn check_output(dir: &Path, line: &str, stdout: &str) {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let piped = line.contains('|') || line.contains('>');
+    if words.contains(&"--json") && !piped {
+        serde_json::from_str::<serde_json::Value>(stdout)
+            .unwrap_or_else(|e| panic!("`{line}`: stdout is not JSON: {e}"));
+    }
+    if let Some(k) = words.iter().position(|w| *w == "-o") {
+        let out = words[k + 1];
+        if !out.ends_with('/') {
+            let len = std::fs::metadata(dir.join(out)).map_or(0, |m| m.len());
+            assert!(len > 0, "`{line}` did not write {out}");
+        }
+    }
+}
+
+fn sh(dir: &Path, line: &str) -> String {
     let bin = Path::new(design()).parent().unwrap();
     let path = format!(
         "{}:{}",
@@ -143,6 +176,7 @@ fn sh(dir: &Path, line: &str) {
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 /// A serving example (`design panel …`) runs when it answers on its port (`--port`, else the
@@ -197,12 +231,14 @@ fn every_help_example_runs() {
     for sub in subcommands() {
         texts.push(help(&[&sub]));
     }
-    for text in &texts {
+    for (k, text) in texts.iter().enumerate() {
+        let own = fresh_copy(dir, k);
         for line in examples(text) {
             if line.starts_with("design panel") {
-                serves(dir, &line);
+                serves(&own, &line);
             } else {
-                sh(dir, &line);
+                let stdout = sh(&own, &line);
+                check_output(&own, &line, &stdout);
             }
             ran.push(line);
         }

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:\n  \
 design animate run.csv --rig configs/rig1dof-horizontal.toml -o arm.gif\n  \
-design animate run.csv --rig configs/rig2dof-horizontal.toml --source truth --exaggerate 10 --speed 0.5 -o arm.gif\n\n\
+design animate run.csv --rig configs/rig1dof-horizontal.toml --source truth --exaggerate 10 --speed 0.5 -o arm.gif\n\n\
 The links are drawn from the run's generalised coordinates through the rig's shape functions \
 (modes or FEM nodes): the controller's estimate x̂ (every run) or, with --source truth, the simulated \
 plant's own. --json prints the frames (t, row, links as [x, y] polylines in m, payload, tip) instead \
