@@ -55,6 +55,7 @@ enum flexarm_event_kind {
     FLEXARM_EVENT_COMMAND_ACCEPTED = 5,
     FLEXARM_EVENT_COMMAND_DROPPED = 6,
     FLEXARM_EVENT_INFO = 7,
+    FLEXARM_EVENT_COMMAND_APPLIED = 8,
 };
 
 enum flexarm_command_kind {

@@ -45,6 +45,8 @@ enum Command {
     Pzmap(cmd::pzmap::PzmapArgs),
     /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
     Shapes(cmd::shapes::ShapesArgs),
+    /// A logged run through the controller again, compared bit for bit (exit 1 on a divergence).
+    Replay(cmd::replay::ReplayArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -66,5 +68,6 @@ pub fn main() -> ExitCode {
         Command::Reduce(a) => cmd::reduce::run(a),
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
     }
 }

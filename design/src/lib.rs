@@ -9,6 +9,7 @@ pub mod plot;
 pub mod synth;
 /// The run CSV lives in `ctl` so that `rtd-log` writes exactly what `design simulate` writes.
 pub use ctl::run;
+pub mod replay;
 pub mod report;
 pub mod robust;
 pub mod simulate;

@@ -317,6 +317,7 @@ impl Cli {
                     max_per_second: self.overrun_per_second,
                 },
                 guards: None,
+                run_notes: Vec::new(),
             },
         })
     }

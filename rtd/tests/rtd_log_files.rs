@@ -82,7 +82,7 @@ fn summary(path: &Path) -> serde_json::Value {
 }
 
 /// Every line of `text` is whole: the file ends with a newline and every row has the
-/// header's number of cells.
+/// header's number of cells (`#` lines, the run's notes, are no rows).
 fn assert_whole_lines(text: &str, what: &str) {
     assert!(
         text.ends_with('\n'),
@@ -91,7 +91,7 @@ fn assert_whole_lines(text: &str, what: &str) {
     );
     let mut lines = text.lines();
     let cells = lines.next().expect("a header").split(',').count();
-    for (i, l) in lines.enumerate() {
+    for (i, l) in lines.enumerate().filter(|(_, l)| !l.starts_with('#')) {
         assert_eq!(l.split(',').count(), cells, "{what}: line {} {l:?}", i + 2);
     }
 }

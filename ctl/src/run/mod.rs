@@ -17,6 +17,9 @@
 //! | `sched_<axis> [unit]` | the scheduling point |
 //! | `fault [1]`, `payload_est [kg]`, `payload_conf [1]` | fault word, payload estimate, its confidence |
 //!
+//! `#` lines carry what replay needs beyond the columns ([`notes`]): the controller's set-up
+//! after the header, each row's sequence number and loop state where they change.
+//!
 //! Inputs carry the `u_` prefix so that a measurement in volts cannot be mistaken for an input.
 //! Numbers are written with Rust's shortest round-trip formatting, so a written run reads back
 //! bit for bit and two identical runs give identical files.
@@ -53,12 +56,14 @@
 mod error;
 mod float;
 mod generic;
+pub mod notes;
 mod reader;
 mod schema;
 mod writer;
 
 pub use error::RunError;
 pub use generic::Counts;
+pub use notes::{Notes, ReplaySetup, RowNotes, artifact_digest};
 pub use reader::{CutRow, Run};
 pub use schema::{Column, Role, RunSchema};
 pub use writer::{RunRow, RunWriter};

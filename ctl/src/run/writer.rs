@@ -73,6 +73,7 @@ pub struct RunWriter<W: Write> {
     /// The row being formatted, reused: one `write_all` per row.
     line: Vec<u8>,
     rows: u64,
+    comments: u64,
 }
 
 fn io(source: std::io::Error) -> RunError {
@@ -90,6 +91,7 @@ impl<W: Write> RunWriter<W> {
             schema,
             line: Vec::with_capacity(1024),
             rows: 0,
+            comments: 0,
         })
     }
 
@@ -109,6 +111,30 @@ impl<W: Write> RunWriter<W> {
     /// Rows written so far.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// `#` lines written so far ([`RunWriter::comment`]).
+    pub fn comments(&self) -> u64 {
+        self.comments
+    }
+
+    /// Append a `#` line (every reader skips it; see [`super::notes`]). A line break in
+    /// `text` is refused: it would start a line that is not a comment.
+    pub fn comment(&mut self, text: &str) -> Result<(), RunError> {
+        if text.contains(['\n', '\r']) {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "a run-file comment must be one line",
+            )));
+        }
+        let line = &mut self.line;
+        line.clear();
+        line.push(b'#');
+        line.extend_from_slice(text.as_bytes());
+        line.push(b'\n');
+        self.out.write_all(&self.line).map_err(io)?;
+        self.comments += 1;
+        Ok(())
     }
 
     /// Append one row; every group must have the schema's length.

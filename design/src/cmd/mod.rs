@@ -11,6 +11,7 @@ pub mod modes;
 pub mod plot;
 pub mod pzmap;
 pub mod reduce;
+pub mod replay;
 pub mod report;
 pub mod robustness;
 pub mod shapes;

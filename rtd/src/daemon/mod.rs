@@ -104,6 +104,9 @@ pub struct RtOptions {
     /// The runtime guards the law runs with, which also bound the reference commands (None:
     /// `ctl::GuardLimits::defaults_for` the artifact; `rtd` sets the rig's).
     pub guards: Option<ctl::GuardLimits>,
+    /// `#` lines published after the CSV header, which `rtd-log` copies into the run file
+    /// (`ctl::run::notes`: what `design replay` needs to run the same controller again).
+    pub run_notes: Vec<String>,
 }
 
 impl Default for RtOptions {
@@ -122,6 +125,7 @@ impl Default for RtOptions {
             overrun: crate::looping::OverrunPolicy::default(),
             stuck_samples: 0,
             guards: None,
+            run_notes: Vec::new(),
         }
     }
 }
@@ -256,6 +260,7 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     ));
     log_step(steps.last().unwrap());
     let mut rt_opts = opts.rt.clone();
+    rt_opts.run_notes = replay_setup(opts, &art, &rig, &guards)?.lines();
     rt_opts.guards = Some(guards);
     if rt_opts.telemetry_rig.as_deref() == Some("") {
         rt_opts.telemetry_rig = Some(art.provenance.rig.clone());
@@ -266,6 +271,26 @@ pub fn run(opts: &DaemonOptions) -> Result<RunSummary, DaemonError> {
     let result = open_and_run(opts, &art, law, steps, &rt_opts);
     guard.end(&result);
     result
+}
+
+/// How this run's controller is set up, for the run file (`design replay`).
+fn replay_setup(
+    opts: &DaemonOptions,
+    art: &ctl::Artifact,
+    rig: &model::Rig,
+    guards: &ctl::GuardLimits,
+) -> Result<ctl::run::ReplaySetup, DaemonError> {
+    let artifact = ctl::run::artifact_digest(art).map_err(|source| DaemonError::Controller {
+        path: opts.controller.clone(),
+        source: Box::new(source),
+    })?;
+    Ok(ctl::run::ReplaySetup {
+        artifact,
+        reference: opts.reference.clone(),
+        feedforward: opts.feedforward,
+        accel_max: ctl::ReferenceContext::for_rig(art, &rig.envelope()).accel_max,
+        guards: guards.clone(),
+    })
 }
 
 /// Steps 2 to 10 and the run, on the plant of `opts`.

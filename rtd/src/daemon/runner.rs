@@ -292,7 +292,12 @@ where
                 None => CommandLimits::from_artifact(art),
             };
             let mut tc = TelemetryConfig::new(rig.clone(), limits);
-            tc.csv_header = Some(ctl::run::RunSchema::from_artifact(art).header());
+            let mut header = ctl::run::RunSchema::from_artifact(art).header();
+            for note in &opts.run_notes {
+                header.push_str("\n#");
+                header.push_str(note);
+            }
+            tc.csv_header = Some(header);
             let (t, rt_port) = telemetry::start(&tc).map_err(|e| abort(&th, e.into()))?;
             let c = t.cleanup_report();
             push(

@@ -321,11 +321,12 @@ impl RtLoop {
             }
             Some(CommandKind::Start) => reject(tel, self.state, self.seq, "start: not armed"),
             Some(CommandKind::Stop) => shared.request_stop(StopReason::Command),
-            Some(_) => {
-                if let Err(why) = law.command(c) {
-                    reject(tel, self.state, self.seq, why);
+            Some(kind) => match law.command(c) {
+                Ok(()) => {
+                    tel.push_event(applied(kind, c, self.state, self.seq));
                 }
-            }
+                Err(why) => reject(tel, self.state, self.seq, why),
+            },
             None => reject(tel, self.state, self.seq, "unknown command kind"),
         }
     }
@@ -361,6 +362,20 @@ impl RtLoop {
         law.fill(s);
         tel.push_sample(s);
     }
+}
+
+/// The record of a command the law took, with its arguments exactly (shortest round-trip text,
+/// ended by `;` so that a cut reason is told from a whole one).
+fn applied(kind: CommandKind, c: &Command, state: State, seq: u64) -> Event {
+    let mut e = Event::new(EventKind::CommandApplied, state, 0, seq, "");
+    e.command_id = c.id;
+    let [a, b, ..] = c.args;
+    match kind {
+        CommandKind::Reference => e.set_reason_fmt(format_args!("reference {a:?} {b:?};")),
+        CommandKind::PayloadOverride => e.set_reason_fmt(format_args!("payload_override {a:?};")),
+        k => e.set_reason_fmt(format_args!("{};", k.name())),
+    }
+    e
 }
 
 fn io_event(f: IoFault, seq: u64, what: &str) -> Event {

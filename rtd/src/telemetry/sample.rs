@@ -198,6 +198,9 @@ pub enum EventKind {
     CommandDropped = 6,
     /// Informational (start-up, statistics).
     Info = 7,
+    /// The loop applied a controller command before the step of sample [`Event::seq`]; the
+    /// reason is `<kind> <args…>;` in shortest round-trip numbers (what `design replay` reads).
+    CommandApplied = 8,
 }
 
 impl EventKind {
@@ -210,6 +213,7 @@ impl EventKind {
             5 => Self::CommandAccepted,
             6 => Self::CommandDropped,
             7 => Self::Info,
+            8 => Self::CommandApplied,
             _ => return None,
         })
     }

@@ -322,15 +322,14 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         }
         if let Some((_, sub)) = &schema {
             while let Ok(Some(s)) = sub.receive() {
-                let header = s.payload().as_str().into_owned();
+                let text = s.payload().as_str().into_owned();
                 let service = format!("flexarm/{rig}/{}", services::LOG_SCHEMA);
-                let parsed = RunSchema::from_header(&header, &service).map_err(|source| {
-                    LogError::Schema {
+                let (parsed, notes) =
+                    parse_schema_text(&text, &service).map_err(|source| LogError::Schema {
                         rig: rig.clone(),
                         source,
-                    }
-                })?;
-                rec.schema(node_of(s.header()), parsed);
+                    })?;
+                rec.schema(node_of(s.header()), parsed, notes);
             }
         }
         if let Some(sub) = &events {
@@ -360,4 +359,19 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         std::thread::sleep(opts.poll_period);
     }
     Ok(rec.finish())
+}
+
+/// A published schema text: the CSV header on its first line, then the `#` lines the run file
+/// carries after it (`ctl::run::notes`), returned without their `#`.
+pub fn parse_schema_text(
+    text: &str,
+    service: &str,
+) -> Result<(RunSchema, Vec<String>), ctl::run::RunError> {
+    let mut lines = text.lines();
+    let schema = RunSchema::from_header(lines.next().unwrap_or(""), service)?;
+    let notes = lines
+        .filter_map(|l| l.strip_prefix('#'))
+        .map(str::to_string)
+        .collect();
+    Ok((schema, notes))
 }

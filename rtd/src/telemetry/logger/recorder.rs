@@ -38,8 +38,8 @@ pub struct Recorder {
     pending: VecDeque<(u128, Sample)>,
     pending_since: Option<Instant>,
     pending_events: VecDeque<(u128, Event)>,
-    /// The last header received, with the node that published it.
-    schema: Option<(u128, RunSchema)>,
+    /// The last header received, with the node that published it and its `#` lines.
+    schema: Option<(u128, RunSchema, Vec<String>)>,
     stats: SampleStats,
     summary: LogSummary,
     /// Samples refused before any run took them (another version, counts above the maxima).
@@ -96,9 +96,9 @@ impl Recorder {
             + files
     }
 
-    /// The CSV header a daemon (node `node`) publishes.
-    pub fn schema(&mut self, node: u128, schema: RunSchema) {
-        self.schema = Some((node, schema));
+    /// The CSV header a daemon (node `node`) publishes, and the `#` lines for after it.
+    pub fn schema(&mut self, node: u128, schema: RunSchema, notes: Vec<String>) {
+        self.schema = Some((node, schema, notes));
     }
 
     /// One telemetry sample from the daemon `node`.
@@ -174,28 +174,28 @@ impl Recorder {
                 continue;
             };
             let published = match &self.schema {
-                Some((n, sc)) if *n == node => Some(sc),
+                Some((n, sc, notes)) if *n == node => Some((sc, notes)),
                 _ => None,
             };
             let waited = self
                 .pending_since
                 .is_some_and(|t| now.saturating_duration_since(t) >= self.schema_wait);
-            let (schema, named) = match published {
-                Some(sc) if sc.counts() == counts => (sc.clone(), true),
-                Some(_) => (RunSchema::generic(counts), false),
+            let (schema, named, notes) = match published {
+                Some((sc, notes)) if sc.counts() == counts => (sc.clone(), true, notes.clone()),
+                Some(_) => (RunSchema::generic(counts), false, Vec::new()),
                 None if header_may_come && !waited => return,
-                None => (RunSchema::generic(counts), false),
+                None => (RunSchema::generic(counts), false, Vec::new()),
             };
-            self.start_run(Some(node), schema, named);
+            self.start_run(Some(node), schema, named, &notes);
         }
         self.pending_since = (!self.pending.is_empty()).then_some(now);
     }
 
-    fn start_run(&mut self, node: Option<u128>, schema: RunSchema, named: bool) {
+    fn start_run(&mut self, node: Option<u128>, schema: RunSchema, named: bool, notes: &[String]) {
         let run = match RunLog::create(
             &self.base,
             &mut self.next_index,
-            schema,
+            (schema, notes),
             named,
             node,
             self.policy,
@@ -266,19 +266,19 @@ impl Recorder {
         while self.failure.is_none()
             && let Some(&(node, _)) = self.pending_events.front()
         {
-            let schema = match &self.schema {
-                Some((n, sc)) if *n == node => (sc.clone(), true),
-                _ => (RunSchema::generic(Counts::default()), false),
+            let (schema, named, notes) = match &self.schema {
+                Some((n, sc, notes)) if *n == node => (sc.clone(), true, notes.clone()),
+                _ => (RunSchema::generic(Counts::default()), false, Vec::new()),
             };
-            self.start_run(Some(node), schema.0, schema.1);
+            self.start_run(Some(node), schema, named, &notes);
         }
         if self.failure.is_none() && self.current.is_none() && self.closed.is_empty() {
             // Nothing arrived: still leave a file with the header we know.
-            let (schema, named) = match self.schema.take() {
-                Some((_, sc)) => (sc, true),
-                None => (RunSchema::generic(Counts::default()), false),
+            let (schema, named, notes) = match self.schema.take() {
+                Some((_, sc, notes)) => (sc, true, notes),
+                None => (RunSchema::generic(Counts::default()), false, Vec::new()),
             };
-            self.start_run(None, schema, named);
+            self.start_run(None, schema, named, &notes);
         }
         if let Some(old) = self.previous.take() {
             self.close(old);

@@ -8,7 +8,7 @@
 
 use super::linefile::{FlushPolicy, LineFile};
 use crate::telemetry::sample::{Event, EventKind, LoopState, Sample};
-use ctl::run::{RunSchema, RunWriter};
+use ctl::run::{RowNotes, RunSchema, RunWriter};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -59,6 +59,8 @@ pub struct RunLog {
     pub node: Option<u128>,
     csv: RunWriter<LineFile>,
     events: LineFile,
+    /// The `#seq` / `#state` lines owed before each row (`ctl::run::notes`).
+    row_notes: RowNotes,
     pub summary: RunFileSummary,
 }
 
@@ -69,11 +71,11 @@ fn taken(e: &io::Error) -> bool {
 
 impl RunLog {
     /// Creates the first free pair of names from index `*next` on (and advances it), and
-    /// writes the CSV header.
+    /// writes the CSV header and the `#` lines published with it.
     pub fn create(
         base: &Path,
         next: &mut u32,
-        schema: RunSchema,
+        (schema, notes): (RunSchema, &[String]),
         named: bool,
         node: Option<u128>,
         policy: FlushPolicy,
@@ -98,11 +100,15 @@ impl RunLog {
                     return Err((events_path, e));
                 }
             };
-            let csv = RunWriter::new(csv, schema).map_err(|e| (csv_path.clone(), run_io(e)))?;
+            let mut csv = RunWriter::new(csv, schema).map_err(|e| (csv_path.clone(), run_io(e)))?;
+            for n in notes {
+                csv.comment(n).map_err(|e| (csv_path.clone(), run_io(e)))?;
+            }
             return Ok(RunLog {
                 node,
                 csv,
                 events,
+                row_notes: RowNotes::default(),
                 summary: RunFileSummary {
                     csv: csv_path,
                     events_file: events_path,
@@ -136,7 +142,17 @@ impl RunLog {
             self.summary.malformed += 1;
             return Ok(());
         }
-        let r = self.csv.write_row(&s.row());
+        let state = LoopState::from_code(s.state).map_or("unknown", LoopState::name);
+        let mut r = Ok(());
+        for note in self
+            .row_notes
+            .before(s.seq, s.state, state)
+            .iter()
+            .flatten()
+        {
+            r = r.and(self.csv.comment(note));
+        }
+        let r = r.and(self.csv.write_row(&s.row()));
         self.update_counts();
         r.map_err(|e| (self.summary.csv.clone(), run_io(e)))
     }
@@ -156,8 +172,8 @@ impl RunLog {
 
     fn update_counts(&mut self) {
         let csv = self.csv.get_ref();
-        // The header is the file's first line.
-        self.summary.rows = csv.lines_on_file().saturating_sub(1);
+        // The header is the file's first line; `#` lines are no rows.
+        self.summary.rows = csv.lines_on_file().saturating_sub(1 + self.csv.comments());
         self.summary.rows_unwritten =
             csv.lost_lines() - u64::from(csv.lines_on_file() == 0 && csv.lost_lines() > 0);
         self.summary.events = self.events.lines_on_file();
@@ -212,6 +228,7 @@ pub fn event_json(e: &Event) -> String {
         Some(EventKind::CommandAccepted) => "command_accepted",
         Some(EventKind::CommandDropped) => "command_dropped",
         Some(EventKind::Info) => "info",
+        Some(EventKind::CommandApplied) => "command_applied",
         #[allow(unreachable_patterns)]
         _ => "unknown",
     };
