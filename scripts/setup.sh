@@ -10,6 +10,7 @@ packages=(
   systemd         # systemd-analyze verifies the units
   fonts-dejavu-core  # the font the PNG plots are drawn with
   python3-pip
+  iproute2        # ip netns: the bridge's two-namespace test
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -23,7 +24,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # The Python telemetry subscriber example needs the iceoryx2 bindings of exactly the crate's version.
-if ! python3 -c 'import iceoryx2' 2>/dev/null; then
-  echo "setup: installing the iceoryx2 Python package"
+if ! python3 -c 'import iceoryx2, zenoh' 2>/dev/null; then
+  echo "setup: installing the iceoryx2 and eclipse-zenoh Python packages"
   python3 -m pip install -q -r examples/requirements.txt || python3 -m pip install -q --break-system-packages -r examples/requirements.txt
 fi

@@ -12,6 +12,8 @@ rustfmt --edition 2024 --check fuzz/fuzz_targets/*.rs
 
 echo "== cargo clippy (default, pure-Rust build)"
 cargo clippy --all-targets -- -D warnings
+echo "== cargo clippy (the zenoh bridge, outside the default members)"
+cargo clippy -p bridge --all-targets -- -D warnings
 echo "== cargo clippy (feature comedi)"
 cargo clippy -p comedi-sys -p rtd --features rtd/comedi --all-targets -- -D warnings
 

@@ -4,7 +4,7 @@
 
 use design::replay::{Outcome, ReplayError, ReplayInput, ReplayInputError, replay};
 use flexarm_tests::{
-    config, synthesise_coarse, synthesise_coarse_edited, unique_name, workspace_bin,
+    rtd_sim, synthesise_coarse, synthesise_coarse_edited, unique_name, workspace_bin,
 };
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -64,25 +64,9 @@ fn logged_run_with(
     } else {
         "seq:hold;r2r:0.4,0.55@0.2"
     };
-    let mut child = Command::new(workspace_bin("rtd"))
-        .arg("--controller")
-        .arg(&ctl_bin)
-        .args(["--telemetry-name", &s.rig])
-        // Locks and latch of its own: parallel tests run the same rig file.
-        .arg("--lock-dir")
-        .arg(s.dir.join("lock"))
-        .arg("--state-dir")
-        .arg(s.dir.join("state"))
-        .arg("--sim")
-        .arg(config(&format!("{rig}.toml")))
-        .args([
-            "--duration",
-            &seconds.to_string(),
-            "--allow-non-rt",
-            "--allow-root",
-        ])
+    let mut child = rtd_sim(&s.dir, &ctl_bin, rig, &s.rig, seconds)
+        // rtd-log records from the first sample however late a loaded machine starts it.
         .args(["--wait-for-subscribers", "1", "--subscriber-timeout", "60"])
-        .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"])
         .args(["--reference", reference])
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(s.dir.join("rtd.err")).unwrap())

@@ -96,3 +96,33 @@ pub fn unique_name(prefix: &str) -> String {
         N.fetch_add(1, Ordering::Relaxed)
     )
 }
+
+/// `rtd --controller ctl_bin --sim configs/<rig>.toml` publishing under `name` for `seconds`,
+/// with locks and latch of its own under `dir` (parallel tests run the same rig file), a
+/// non-RT machine allowed and overruns tolerated. The caller adds `--reference` and any more.
+pub fn rtd_sim(
+    dir: &Path,
+    ctl_bin: &Path,
+    rig: &str,
+    name: &str,
+    seconds: f64,
+) -> std::process::Command {
+    let mut c = std::process::Command::new(workspace_bin("rtd"));
+    c.arg("--controller")
+        .arg(ctl_bin)
+        .args(["--telemetry-name", name])
+        .arg("--lock-dir")
+        .arg(dir.join("lock"))
+        .arg("--state-dir")
+        .arg(dir.join("state"))
+        .arg("--sim")
+        .arg(config(&format!("{rig}.toml")))
+        .args([
+            "--duration",
+            &seconds.to_string(),
+            "--allow-non-rt",
+            "--allow-root",
+        ])
+        .args(["--overrun-consecutive", "0", "--overrun-per-second", "0"]);
+    c
+}

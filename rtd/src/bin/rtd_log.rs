@@ -19,7 +19,8 @@ use std::time::Duration;
     name = "rtd-log",
     version,
     after_help = "Examples:\n  rtd-log --rig rig1dof-horizontal -o run.csv --summary-json summary.json\n  \
-                  rtd-log -o run.csv --duration 10 --json   # the only running rig, 10 s"
+                  rtd-log -o run.csv --duration 10 --json   # the only running rig, 10 s\n  \
+                  rtd-log --rig lab1 --source zenoh:tcp/10.0.0.2:7447 -o run.csv   # another machine's rig"
 )]
 struct Args {
     /// Rig name (the daemon's services live under flexarm/<rig>/); default: the only rig
@@ -42,6 +43,43 @@ struct Args {
     /// Print the summary as JSON on stdout instead of text.
     #[arg(long)]
     json: bool,
+    /// Where the telemetry comes from: `iceoryx2` (this machine's shared memory, the default)
+    /// or `zenoh:<endpoint>` (a remote rig's rtd-bridge; run by `rtd-bridge log`, beside this
+    /// binary, so that rtd-log itself never links zenoh).
+    #[arg(long, default_value = "iceoryx2")]
+    source: String,
+}
+
+/// `--source zenoh:<endpoint>`: this process becomes `rtd-bridge log` with the same request.
+fn exec_bridge(args: &Args, endpoint: &str) -> Result<(), String> {
+    use std::os::unix::process::CommandExt;
+    let Some(rig) = &args.rig else {
+        return Err("--source zenoh: needs --rig (zenoh keys are per rig)".into());
+    };
+    if args.json {
+        return Err("--source zenoh: --json is not supported; use --summary-json".into());
+    }
+    let beside = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(|d| d.join("rtd-bridge")))
+        .filter(|b| b.exists());
+    let mut c = std::process::Command::new(beside.unwrap_or_else(|| "rtd-bridge".into()));
+    c.args(["log", "--rig", rig, "--connect", endpoint, "-o"])
+        .arg(&args.output);
+    if let Some(d) = args.duration {
+        c.arg("--duration").arg(d.to_string());
+    }
+    if args.until_daemon_exits {
+        // Over the network the daemon's end is its final sample.
+        c.args(["--after-final", "0.5"]);
+    }
+    if let Some(p) = &args.summary_json {
+        c.arg("--summary-json").arg(p);
+    }
+    Err(format!(
+        "running rtd-bridge for --source zenoh: {}",
+        c.exec()
+    ))
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -66,6 +104,16 @@ fn install_signal_handlers() -> Result<(), String> {
 }
 
 fn run(args: Args) -> Result<(), String> {
+    match args.source.split_once(':') {
+        _ if args.source == "iceoryx2" => {}
+        Some(("zenoh", endpoint)) if !endpoint.is_empty() => return exec_bridge(&args, endpoint),
+        _ => {
+            return Err(format!(
+                "--source {:?}: expected iceoryx2 or zenoh:<endpoint>",
+                args.source
+            ));
+        }
+    }
     let duration = match args.duration {
         Some(s) if !(s.is_finite() && s > 0.0 && s <= rtd::cli::MAX_DURATION_S) => {
             return Err(format!(
