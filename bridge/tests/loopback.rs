@@ -42,6 +42,27 @@ fn scratch(prefix: &str) -> (Scratch, ctl::Artifact, PathBuf) {
     (s, art, ctl_bin)
 }
 
+/// `rtd-bridge serve` for the scratch's rig on `endpoint`, recording commands in
+/// `commands.jsonl`, `rate` commands a second, `burst` at once.
+fn bridge(s: &mut Scratch, endpoint: &str, rate: &str, burst: &str) {
+    let child = Command::new(workspace_bin("rtd-bridge"))
+        .args([
+            "serve",
+            "--rig",
+            &s.rig,
+            "--listen",
+            endpoint,
+            "--duration",
+            "60",
+        ])
+        .args(["--rate", rate, "--burst", burst, "--audit"])
+        .arg(s.dir.join("commands.jsonl"))
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    s.children.push(child);
+}
+
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -65,25 +86,8 @@ fn wait_exit(c: &mut Child, within: Duration, what: &str) -> std::process::ExitS
 fn a_remote_logger_over_zenoh_gets_every_sample_and_the_run_replays_bit_identical() {
     let (mut s, art, ctl_bin) = scratch("bridge");
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let audit = s.dir.join("commands.jsonl");
     // The bridge listens; the remote logger connects to it.
-    s.children.push(
-        Command::new(workspace_bin("rtd-bridge"))
-            .args([
-                "serve",
-                "--rig",
-                &s.rig,
-                "--listen",
-                &endpoint,
-                "--duration",
-                "60",
-            ])
-            .args(["--rate", "5", "--burst", "2", "--audit"])
-            .arg(&audit)
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    bridge(&mut s, &endpoint, "5", "2");
     let csv = s.dir.join("remote.csv");
     let summary = s.dir.join("remote.json");
     s.children.push(
@@ -173,24 +177,8 @@ fn commands_over_zenoh_are_rate_limited_recorded_and_a_stop_always_passes() {
             .spawn()
             .unwrap(),
     );
-    s.children.push(
-        Command::new(workspace_bin("rtd-bridge"))
-            .args([
-                "serve",
-                "--rig",
-                &s.rig,
-                "--listen",
-                &endpoint,
-                "--duration",
-                "60",
-            ])
-            // One token in 100 s: the flood below meets an empty bucket.
-            .args(["--rate", "0.01", "--burst", "3", "--audit"])
-            .arg(&audit)
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    // One token in 100 s: the flood below meets an empty bucket.
+    bridge(&mut s, &endpoint, "0.01", "3");
     // The first command may race the bridge's start: retried until it is answered at all.
     let deadline = Instant::now() + Duration::from_secs(30);
     let first = loop {
