@@ -13,6 +13,7 @@ packages=(
   jq              # the --help examples pipe JSON through it (design/tests/help_examples.rs)
   chromium        # the panel's headless-browser tests (panel/tests/browser.rs), driven over WebDriver
   chromium-driver
+  iproute2        # ip netns: the bridge's two-namespace test
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -26,7 +27,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # The Python telemetry subscriber example needs the iceoryx2 bindings of exactly the crate's version.
-if ! python3 -c 'import iceoryx2' 2>/dev/null; then
-  echo "setup: installing the iceoryx2 Python package"
+if ! python3 -c 'import iceoryx2, zenoh' 2>/dev/null; then
+  echo "setup: installing the iceoryx2 and eclipse-zenoh Python packages"
   python3 -m pip install -q -r examples/requirements.txt || python3 -m pip install -q --break-system-packages -r examples/requirements.txt
 fi

@@ -55,6 +55,8 @@ enum Command {
     Animate(cmd::animate::AnimateArgs),
     /// The main panel in the browser (runs the `panel` binary installed beside design).
     Panel(cmd::panel::PanelArgs),
+    /// A logged run through the controller again, compared bit for bit (exit 1 on a divergence).
+    Replay(cmd::replay::ReplayArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -81,5 +83,6 @@ pub fn main() -> ExitCode {
         Command::Man(a) => cmd::shell::man(Cli::command(), &a),
         Command::Animate(a) => cmd::animate::run(a),
         Command::Panel(a) => cmd::panel::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
     }
 }

@@ -2,7 +2,7 @@
 
 A run file's header cells are `name [unit]` (ctl/src/run/mod.rs has the columns and their
 meaning). `read_run` names the columns by `name` alone and keeps the units in
-`DataFrame.attrs["units"]` ({name: unit}); every number reads back bit for bit, since the writers
+`DataFrame.attrs["units"]` ({name: unit}) and its `#` note lines in `attrs["notes"]`; every number reads back bit for bit, since the writers
 use shortest round-trip formatting. A last row cut short (a logger killed mid-line) is left out,
 as `design evaluate` does, with a warning.
 """
@@ -31,7 +31,10 @@ def read_run(path) -> pd.DataFrame:
         cut = data.rfind(b"\n") + 1
         warnings.warn(f"{path}: the last line ({len(data) - cut} bytes) has no end of line: left out")
         data = data[:cut]
-    text = data.decode("utf-8")
+    # `#` lines are notes, not rows (rtd-log's `#replay.*`, `#seq N`, `#state NAME`: docs/replay.md).
+    lines = data.decode("utf-8").split("\n")
+    notes = [line[1:] for line in lines if line.startswith("#")]
+    text = "\n".join(line for line in lines if not line.startswith("#"))
     header = text.split("\n", 1)[0]
     cells = [split_header_cell(c) for c in header.split(",")]
     names = [n for n, _ in cells]
@@ -41,6 +44,7 @@ def read_run(path) -> pd.DataFrame:
     frame = pd.read_csv(io.StringIO(text), header=0, names=names, float_precision="round_trip")
     frame.attrs["units"] = dict(cells)
     frame.attrs["path"] = str(path)
+    frame.attrs["notes"] = notes
     return frame
 
 

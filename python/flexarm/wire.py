@@ -36,6 +36,7 @@ EVENT_KIND = {
     5: "command_accepted",
     6: "command_dropped",
     7: "info",
+    8: "command_applied",
 }
 
 # flexarm_command_kind: code → name (FLEXARM_COMMAND_*)

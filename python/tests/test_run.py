@@ -27,6 +27,12 @@ class ReadRun(unittest.TestCase):
         self.assertEqual(list(run["yc_tip1"]), values)
         self.assertEqual(list(run["sg1"]), [-v for v in values])
 
+    def test_note_lines_are_kept_apart_from_the_rows(self):
+        path = self.write("t [s],u_u1 [V]\n#replay.artifact 1234\n#seq 0\n0,1.5\n#state running\n0.001,2.5\n")
+        run = flexarm.read_run(path)
+        self.assertEqual(list(run["u_u1"]), [1.5, 2.5])
+        self.assertEqual(run.attrs["notes"], ["replay.artifact 1234", "seq 0", "state running"])
+
     def test_a_row_cut_short_is_left_out_with_a_warning(self):
         path = self.write("t [s],u_u1 [V]\n0,1.5\n0.001,2.5\n0.002,3")
         with warnings.catch_warnings(record=True) as w:

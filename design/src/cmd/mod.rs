@@ -14,6 +14,7 @@ pub mod panel;
 pub mod plot;
 pub mod pzmap;
 pub mod reduce;
+pub mod replay;
 pub mod report;
 pub mod robustness;
 pub mod shapes;

@@ -148,7 +148,11 @@ impl Reader {
             .receive()
             .map_err(|e| port_err(&rig, "schema", e))?
         {
-            self.schema = RunSchema::from_header(&h.payload().as_str(), "schema").ok();
+            // The header row, then the daemon's `#` notes for replay (not columns).
+            self.schema =
+                crate::telemetry::logger::parse_schema_text(&h.payload().as_str(), "schema")
+                    .ok()
+                    .map(|(schema, _notes)| schema);
             // Named traces from the next sample on.
             self.renamed = true;
         }
