@@ -346,3 +346,25 @@ fn a_full_filesystem_leaves_whole_rows_counts_the_loss_and_exits_non_zero() {
         "{err}"
     );
 }
+
+/// A logger whose --duration ends without one sample (a wrong rig name, no daemon) says so and
+/// exits 1, leaving an existing file of that name as it was: a script must not take it for a run.
+#[test]
+fn a_logger_that_logged_nothing_says_so_and_fails() {
+    let rig = unique_rig("nobody");
+    let dir = Dir::new(&rig);
+    let csv = dir.0.join("existing.csv");
+    std::fs::write(&csv, "t [s]\n0\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_rtd-log"))
+        .args(["--rig", &rig, "--duration", "0.5", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("no sample arrived from rig {rig:?}")),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "t [s]\n0\n");
+}

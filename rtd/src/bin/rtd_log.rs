@@ -152,10 +152,21 @@ fn run(args: Args) -> Result<(), String> {
     } else {
         println!("{}", summary.text());
     }
-    match failed {
-        None => Ok(()),
-        Some(_) => Err("stopped: a file could not be written (above)".into()),
+    if failed.is_some() {
+        return Err("stopped: a file could not be written (above)".into());
     }
+    // Ended by its own --duration (not by a signal) without a single sample: a wrong rig name
+    // or no daemon, which an exit 0 would hide from a script.
+    if summary.samples == 0 && !STOP.load(Ordering::Relaxed) {
+        return Err(format!(
+            "no sample arrived from {}: no daemon published on that name while rtd-log ran \
+             (the name is the controller's rig, or rtd --telemetry-name); nothing was logged",
+            opts.rig
+                .as_deref()
+                .map_or("any rig".to_string(), |r| format!("rig {r:?}"))
+        ));
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
