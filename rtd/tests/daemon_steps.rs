@@ -121,10 +121,14 @@ fn a_backend_that_does_not_match_the_controller_is_refused_before_any_output() {
             DaemonError::Mismatch {
                 what: "measurements",
                 expected: 3,
-                got: 2
+                got: 2,
+                ..
             }
         ),
         "{e}"
     );
+    // The message names the controller's measurements, not only how many.
+    let names: Vec<&str> = a.measurements.iter().map(|s| s.name.as_str()).collect();
+    assert!(e.to_string().contains(&names.join(", ")), "{e}");
     assert!(log.lock().unwrap().is_empty(), "the backend was touched");
 }

@@ -157,11 +157,13 @@ pub enum DaemonError {
     #[error("comedi {dev}: {what}")]
     Comedi { dev: PathBuf, what: String },
     /// The controller and the backend disagree.
-    #[error("the controller has {expected} {what} but the backend {got}")]
+    #[error("the controller has {expected} {what} ({names}) but the backend {got}")]
     Mismatch {
         what: &'static str,
         expected: usize,
         got: usize,
+        /// The controller's signals of that kind, comma-separated.
+        names: String,
     },
     #[error("the controller has {got} {what}, telemetry carries at most {max}")]
     TooLarge {

@@ -116,11 +116,18 @@ where
         steps.push(s);
     };
     // 2. Backend opened by the caller: check it against the controller.
+    let names = |v: &[ctl::Signal]| {
+        v.iter()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     if backend.n_measurements() != art.measurements.len() {
         return Err(DaemonError::Mismatch {
             what: "measurements",
             expected: art.measurements.len(),
             got: backend.n_measurements(),
+            names: names(&art.measurements),
         });
     }
     if backend.n_outputs() != art.inputs.len() {
@@ -128,6 +135,7 @@ where
             what: "inputs",
             expected: art.inputs.len(),
             got: backend.n_outputs(),
+            names: names(&art.inputs),
         });
     }
     push(
