@@ -120,3 +120,34 @@ fn bad_input_is_an_error() {
     assert!(c2d(&dmatrix![f64::NAN, 1.0; 0.0, 0.0], &dmatrix![0.0; 1.0], 0.1).is_err());
     assert!(expm(&dmatrix![1.0, 2.0]).is_err());
 }
+
+/// A lightly damped mode sampled slowly (a non-normal argument of large norm) against the closed
+/// form e^{At} = e^{−ζωt}[cos(ω_d t) I + sin(ω_d t)/ω_d (A + ζω I)]: the case where scaling and
+/// squaring without a backward-error bound over-squares and loses digits.
+#[test]
+fn expm_of_a_damped_oscillator_matches_its_closed_form() {
+    for &(w, z, t) in &[
+        (200.0f64, 0.02f64, 0.1f64),
+        (2000.0, 0.3, 0.01),
+        (1.0, 0.0, 100.0),
+    ] {
+        let a = dmatrix![0.0, 1.0; -w * w, -2.0 * z * w];
+        let wd = w * (1.0 - z * z).sqrt();
+        let id = nalgebra::DMatrix::<f64>::identity(2, 2);
+        let r = (&id * (wd * t).cos() + (&a + &id * (z * w)) * ((wd * t).sin() / wd))
+            * (-z * w * t).exp();
+        let e = expm(&(&a * t)).unwrap();
+        let rel = max_abs_diff(&e, &r) / r.amax();
+        assert!(rel <= 1e-13, "ω={w} ζ={z} t={t}: {rel:e}");
+    }
+}
+
+#[test]
+fn expm_that_overflows_is_an_error() {
+    assert!(expm(&dmatrix![800.0, 0.0; 0.0, 1.0]).is_err());
+    assert!(
+        expm(&nalgebra::DMatrix::<f64>::zeros(0, 0))
+            .unwrap()
+            .is_empty()
+    );
+}

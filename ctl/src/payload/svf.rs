@@ -60,55 +60,10 @@ impl Svf {
     }
 }
 
-/// exp(m) by scaling and squaring with a Taylor series (small fixed matrices, built once).
+/// exp(m) by nalgebra (scaling and squaring with Padé approximants; built once, off the loop).
 fn expm<const N: usize>(m: [[f64; N]; N]) -> [[f64; N]; N] {
-    let norm = m
-        .iter()
-        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let mut squarings = 0;
-    let mut scale = 1.0;
-    while norm * scale > 0.25 && squarings < 60 {
-        scale *= 0.5;
-        squarings += 1;
-    }
-    let mut a = m;
-    a.iter_mut().flatten().for_each(|v| *v *= scale);
-    let mut e = identity::<N>();
-    let mut term = identity::<N>();
-    for k in 1..=18 {
-        term = mul(&term, &a);
-        term.iter_mut().flatten().for_each(|v| *v /= k as f64);
-        for (er, tr) in e.iter_mut().zip(&term) {
-            for (x, t) in er.iter_mut().zip(tr) {
-                *x += t;
-            }
-        }
-    }
-    for _ in 0..squarings {
-        e = mul(&e, &e);
-    }
-    e
-}
-
-fn identity<const N: usize>() -> [[f64; N]; N] {
-    let mut i = [[0.0; N]; N];
-    for (k, row) in i.iter_mut().enumerate() {
-        row[k] = 1.0;
-    }
-    i
-}
-
-fn mul<const N: usize>(a: &[[f64; N]; N], b: &[[f64; N]; N]) -> [[f64; N]; N] {
-    let mut c = [[0.0; N]; N];
-    for i in 0..N {
-        for k in 0..N {
-            for j in 0..N {
-                c[i][j] += a[i][k] * b[k][j];
-            }
-        }
-    }
-    c
+    let e = nalgebra::DMatrix::<f64>::from_fn(N, N, |i, j| m[i][j]).exp();
+    std::array::from_fn(|i| std::array::from_fn(|j| e[(i, j)]))
 }
 
 #[cfg(test)]
