@@ -104,8 +104,9 @@ impl Runner {
         &self.impulses
     }
 
-    /// A planned move (`move:`, `r2r:`) must end inside the shaped range: refused before it runs,
-    /// never clamped mid-flight (which would leave the feedforward planning another motion).
+    /// A planned move (`move:`, `r2r:`) must end inside the shaped range, and an excitation's
+    /// swing (`chirp:` …) stay inside it: refused before it runs, never clamped mid-flight
+    /// (which would leave the feedforward planning another motion, or distort the excitation).
     fn check_plan(&self) -> Result<(), CtlError> {
         let Some(joints) = self.reference.joint_refs() else {
             return Ok(());
@@ -114,6 +115,21 @@ impl Runner {
         let (flo, fhi) = self.shaper.fault_range();
         for (j, jr) in joints.iter().enumerate() {
             for s in &jr.segments {
+                if let Some(amp) = s.shape.excursion()
+                    && (s.start - amp < lo[j] || s.start + amp > hi[j])
+                {
+                    return Err(CtlError::Invalid(format!(
+                        "the excitation of joint {} from {} rad swings ±{amp} rad, outside its \
+                         reference range [{}, {}] rad (joint range [{}, {}] rad less the guards' \
+                         reference_margin)",
+                        j + 1,
+                        s.start,
+                        lo[j],
+                        hi[j],
+                        flo[j],
+                        fhi[j]
+                    )));
+                }
                 let target = match s.shape {
                     crate::reference::Shape::Move { target, .. }
                     | crate::reference::Shape::R2r { target, .. } => target,

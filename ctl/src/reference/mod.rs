@@ -24,7 +24,23 @@
 //!                                          [`shape::R2R`]) derivatives at rest at both ends;
 //!                                          refused if it would exceed the rate or acceleration
 //!                                          limit
+//!           | "chirp:" AMP "," F0 "," F1 "," DURATION
+//!                                          excitation: linear sweep F0 → F1 Hz, ±AMP rad,
+//!                                          tapered in and out, then the start value
+//!           | "prbs:" AMP "," BIT [ "," ORDER ]
+//!                                          excitation: start ± AMP by a maximum-length
+//!                                          sequence (ORDER 4 to 11, default 7), BIT s a bit
+//!           | "multisine:" AMP "," F0 "," F1 "," PERIOD [ "," N ]
+//!                                          excitation: N (default 20, ≤ 64) Schroeder-phased
+//!                                          harmonics of 1/PERIOD, log-spaced over F0 … F1 Hz,
+//!                                          peak AMP rad
+//!           | "triangle:" AMP "," RATE     excitation: ramps at RATE rad/s between ±AMP (slow
+//!                                          ones for friction)
 //! ```
+//!
+//! An excitation ([`excitation`]) is refused before it runs when its peak rate exceeds the
+//! joint's rate limit or its peak acceleration the rig's `safety.accel_max`, naming the limit and
+//! the amplitude that fits, and by the runner when start ± AMP leaves the reference range.
 //!
 //! Angles are absolute (rad); the shaper clamps them to the joint range less a margin (10 % of
 //! the span by default: ±2.0 rad on a ±2.5 rad joint), so `step:2.49` moves to 2.0 rad. Each segment starts from the value the previous one has at its
@@ -33,7 +49,8 @@
 //!
 //! Examples: `step:0.5`, `step:0.5@1`, `ramp:0.2`, `ramp:0.2,0.5`, `sine:0.3,0.5`,
 //! `square:0.3,0.2`, `move:0.5`, `move:0.5,0.4,2`, `seq:step:0.5@0;move:0@4`,
-//! `r2r:0.5,0.5@0.5`, `move:0.5|seq:hold;step:-0.3@2` (2DOF), `table:ref.csv`.
+//! `r2r:0.5,0.5@0.5`, `move:0.5|seq:hold;step:-0.3@2` (2DOF), `table:ref.csv`,
+//! `seq:chirp:0.2,0.2,2,10@0.5;prbs:0.02,0.02@11`.
 //!
 //! Besides r(t), [`Reference::sample_plan`] gives its derivatives r′ … r⁽ᴷ⁾, which the model
 //! feedforward uses (exact for `move:`, `r2r:`, `ramp:` and `sine:`; the slope of a table's
@@ -42,6 +59,8 @@
 //! The minimum-jerk move s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ over distance D peaks at velocity 15D/(8T)
 //! and acceleration 10D/(√3·T²); its duration is T = max(15D/(8·VMAX), √(10D/(√3·AMAX))).
 
+pub mod excitation;
+mod excitation_spec;
 pub mod shape;
 pub mod shaper;
 pub mod spec;

@@ -1,5 +1,6 @@
 //! Scalar reference shapes of one joint and the minimum-jerk move.
 
+use super::excitation;
 use std::f64::consts::PI;
 
 /// One shape of a joint's reference; absolute angles in rad, rates in rad/s.
@@ -28,6 +29,28 @@ pub enum Shape {
         duration: f64,
         smooth: u8,
     },
+    /// Excitation ([`super::excitation`]): a linear sweep from `f0` to `f1` Hz over `duration`
+    /// s, amplitude `amp` around the start (tapered in and out), then the start value.
+    Chirp {
+        amp: f64,
+        f0: f64,
+        f1: f64,
+        duration: f64,
+    },
+    /// Excitation: start ± amp by the maximum-length sequence of `order`, one bit per `bit` s.
+    Prbs { amp: f64, bit: f64, order: u8 },
+    /// Excitation: `n` Schroeder-phased harmonics of 1/`period` log-spaced over [`f0`, `f1`] Hz,
+    /// scaled by `scale` so that the peak is the amplitude asked for.
+    Multisine {
+        amp: f64,
+        scale: f64,
+        f0: f64,
+        f1: f64,
+        period: f64,
+        n: u8,
+    },
+    /// Excitation: constant-rate ramps between start + amp and start − amp at `rate` rad/s.
+    Triangle { amp: f64, rate: f64 },
 }
 
 /// A rest-to-rest profile s(τ), τ ∈ [0, 1], s(0) = 0, s(1) = 1, as polynomial coefficients of
@@ -99,7 +122,7 @@ pub struct Segment {
     pub shape: Shape,
     pub t0: f64,
     pub start: f64,
-    /// Duration of a move (0 for the other shapes).
+    /// Duration of a move or a chirp (0 for the other shapes).
     pub duration: f64,
 }
 
@@ -129,11 +152,25 @@ pub fn min_jerk(d: f64, duration: f64, t: f64) -> (f64, f64, f64) {
     (d * s, d * v, d * a)
 }
 
+impl Shape {
+    /// How far an excitation moves from the value it starts from, either way (None for the
+    /// other shapes): the runner refuses one whose excursion leaves the reference range.
+    pub fn excursion(&self) -> Option<f64> {
+        match *self {
+            Shape::Chirp { amp, .. }
+            | Shape::Prbs { amp, .. }
+            | Shape::Multisine { amp, .. }
+            | Shape::Triangle { amp, .. } => Some(amp),
+            _ => None,
+        }
+    }
+}
+
 impl Segment {
     pub fn new(shape: Shape, t0: f64, start: f64) -> Segment {
         let duration = match shape {
             Shape::Move { target, vmax, amax } => min_jerk_duration(target - start, vmax, amax),
-            Shape::R2r { duration, .. } => duration,
+            Shape::R2r { duration, .. } | Shape::Chirp { duration, .. } => duration,
             _ => 0.0,
         };
         Segment {
@@ -177,6 +214,26 @@ impl Segment {
                 duration,
                 smooth,
             } => s + (target - s) * profile_derivative(r2r_profile(smooth), 0, dt / duration),
+            Shape::Chirp {
+                amp,
+                f0,
+                f1,
+                duration,
+            } => s + excitation::chirp(amp, f0, f1, duration, dt),
+            Shape::Prbs { amp, bit, order } => {
+                let k = (dt / bit).floor() as u64;
+                let one = excitation::prbs_bit(order, k).unwrap_or(false);
+                if one { s + amp } else { s - amp }
+            }
+            Shape::Multisine {
+                scale,
+                f0,
+                f1,
+                period,
+                n,
+                ..
+            } => s + scale * excitation::multisine_unit(f0, f1, period, usize::from(n), dt),
+            Shape::Triangle { amp, rate } => s + excitation::triangle(amp, rate, dt),
         }
     }
 
@@ -200,7 +257,15 @@ impl Segment {
             }
         };
         match self.shape {
-            Shape::Hold | Shape::Step { .. } | Shape::Square { .. } => {}
+            // Excitations are not planned motions: the feedback follows them (derivatives zero,
+            // the static map alone), so the input is the closed loop's, which the fit uses.
+            Shape::Hold
+            | Shape::Step { .. }
+            | Shape::Square { .. }
+            | Shape::Chirp { .. }
+            | Shape::Prbs { .. }
+            | Shape::Multisine { .. }
+            | Shape::Triangle { .. } => {}
             Shape::Ramp { rate, target } => {
                 if let Some(o) = out.first_mut()
                     && dt < self.end_time() - self.t0
@@ -234,7 +299,7 @@ impl Segment {
     pub fn end_time(&self) -> f64 {
         match self.shape {
             Shape::Hold | Shape::Step { .. } => self.t0,
-            Shape::Move { .. } | Shape::R2r { .. } => self.t0 + self.duration,
+            Shape::Move { .. } | Shape::R2r { .. } | Shape::Chirp { .. } => self.t0 + self.duration,
             Shape::Ramp {
                 rate,
                 target: Some(g),
@@ -245,7 +310,12 @@ impl Segment {
                     self.t0 + (g - self.start).abs() / rate.abs()
                 }
             }
-            Shape::Ramp { .. } | Shape::Sine { .. } | Shape::Square { .. } => f64::INFINITY,
+            Shape::Ramp { .. }
+            | Shape::Sine { .. }
+            | Shape::Square { .. }
+            | Shape::Prbs { .. }
+            | Shape::Multisine { .. }
+            | Shape::Triangle { .. } => f64::INFINITY,
         }
     }
 }

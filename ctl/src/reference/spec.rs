@@ -8,12 +8,12 @@ use crate::error::CtlError;
 /// Largest magnitude accepted for any number in a spec (rad, rad/s, Hz, s).
 pub const MAX_ABS: f64 = 1e6;
 
-struct P<'a> {
+pub(super) struct P<'a> {
     spec: &'a str,
 }
 
 impl P<'_> {
-    fn err(&self, message: String) -> CtlError {
+    pub(super) fn err(&self, message: String) -> CtlError {
         // A spec comes from the command line or a command: quoted cut short.
         CtlError::Spec {
             spec: model::files::cut(self.spec, model::files::QUOTE_CHARS).into_owned(),
@@ -21,7 +21,7 @@ impl P<'_> {
         }
     }
 
-    fn num(&self, what: &str, s: &str) -> Result<f64, CtlError> {
+    pub(super) fn num(&self, what: &str, s: &str) -> Result<f64, CtlError> {
         let s = s.trim();
         let v: f64 = s.parse().map_err(|_| {
             let s = model::files::cut(s, model::files::QUOTE_CHARS);
@@ -36,7 +36,7 @@ impl P<'_> {
         Ok(v)
     }
 
-    fn positive(&self, what: &str, s: &str) -> Result<f64, CtlError> {
+    pub(super) fn positive(&self, what: &str, s: &str) -> Result<f64, CtlError> {
         let v = self.num(what, s)?;
         if v <= 0.0 {
             return Err(self.err(format!("{what}: {v} must be > 0")));
@@ -163,6 +163,9 @@ impl P<'_> {
                     smooth,
                 }
             }
+            "chirp" | "prbs" | "multisine" | "triangle" => {
+                super::excitation_spec::parse(self, name, &args, vmax, amax)?
+            }
             "" => return Err(self.err("empty segment".into())),
             "seq" | "table" => {
                 return Err(self.err(format!(
@@ -171,7 +174,8 @@ impl P<'_> {
             }
             other => {
                 return Err(self.err(format!(
-                    "unknown shape {:?} (expected hold, step, ramp, sine, square, move, r2r, seq or table)",
+                    "unknown shape {:?} (expected hold, step, ramp, sine, square, move, r2r, chirp, prbs, \
+                     multisine, triangle, seq or table)",
                     model::files::cut(other, model::files::QUOTE_CHARS)
                 )));
             }
