@@ -1,6 +1,6 @@
 //! Sensors and outputs, all linear in the state x = [z; ż]:
-//! pots y = θ_bj (rad), tachos y = θ̇_bj (rad/s, at the joint), strain gauges y = 10⁶·(t/2)·w_j''(l)
-//! (µstrain at the surface, t = link thickness in the bending plane) — C_m of §19.4.2;
+//! pots y = θ_bj (rad), tachos y = θ̇_bj (rad/s, at the joint), strain gauges y = s·10⁶·(t/2)·w_j''(l)
+//! (µstrain at the surface, t = link thickness in the bending plane, s the gauge's calibrated `scale`) — C_m of §19.4.2;
 //! controlled outputs: the tip angle of each link relative to its base direction,
 //! θ_bj + w_j(L_j)/L_j (for 1DOF the seed's C_p = [1, φ_i(L)/L …]; for 2DOF link 2's tip angle is measured
 //! from link 1's tip tangent, like θ_b2), then their rates — C_c.
@@ -41,6 +41,15 @@ pub fn measurement_sensors(rig: &Rig) -> Vec<&Sensor> {
     v
 }
 
+/// What each measurement reads at zero (the gauges' `offset`; 0 for pots and tachos), same order.
+pub fn measurement_offsets(rig: &Rig) -> Vec<f64> {
+    let mut v = vec![0.0; 2 * rig.n_joints()];
+    for l in &rig.links {
+        v.extend(l.strain_gauges.iter().map(|g| g.offset));
+    }
+    v
+}
+
 /// The inputs: one tacho-loop reference voltage per joint.
 pub fn input_signals(rig: &Rig) -> Vec<Signal> {
     (1..=rig.n_joints())
@@ -70,7 +79,8 @@ pub fn c_m(rig: &Rig, arm: &ArmModel) -> DMatrix<f64> {
     for (l, link) in arm.links.iter().zip(&rig.links) {
         for g in &link.strain_gauges {
             for k in 0..l.basis.n() {
-                c[(row, l.offset + k)] = 1e6 * l.half_thickness * l.basis.eval(k, g.position)[2];
+                c[(row, l.offset + k)] =
+                    g.scale * 1e6 * l.half_thickness * l.basis.eval(k, g.position)[2];
             }
             row += 1;
         }

@@ -8,6 +8,7 @@
 
 mod components;
 mod db;
+mod overrides;
 mod raw;
 mod safety;
 mod validate;
@@ -92,6 +93,12 @@ pub struct StrainGauge {
     pub sensor: Sensor,
     /// Distance from the clamp, m (0 < position ≤ L).
     pub position: f64,
+    /// What the gauge reads per µstrain of the surface (1 as catalogued; `design identify`
+    /// measures it): part of the measurement model C_m.
+    pub scale: f64,
+    /// What it reads at zero strain, µstrain (0 as catalogued). The simulated rig reads it; the
+    /// design model does not (the lab calibrates it out in rtd's `[io]` offset).
+    pub offset: f64,
 }
 
 /// One flexible link and its strain gauges.
@@ -169,16 +176,30 @@ impl Rig {
 /// overrides and validate.
 pub fn load_rig(path: &Path) -> Result<Rig, ModelError> {
     let text = crate::files::read_bounded_string(path, crate::files::MAX_CONFIG_BYTES, "rig file")?;
-    let raw = validate::parse_raw(&text, path)?;
-    let db_path = path.parent().unwrap_or(Path::new(".")).join(&raw.params);
-    let db = ParamDb::load(&db_path)?;
+    let mut raw = validate::parse_raw(&text, path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let db = ParamDb::load(&dir.join(&raw.params))?;
+    // The overrides are part of what the rig is: their text enters the digest.
+    let text = match raw.overrides.clone() {
+        Some(o) => format!("{text}\n{}", overrides::apply(&mut raw, &dir.join(o))?),
+        None => text,
+    };
     validate::build(raw, &text, path, &db)
 }
 
 /// Parse and validate a rig from its text against an already loaded database (`origin` names the
-/// rig in messages; its `params` key is not followed).
+/// rig in messages; its `params` key is not followed, and a rig with `overrides` is refused:
+/// [`load_rig`] reads them).
 pub fn parse_rig(text: &str, origin: &Path, db: &ParamDb) -> Result<Rig, ModelError> {
     let raw = validate::parse_raw(text, origin)?;
+    if let Some(o) = &raw.overrides {
+        return Err(ModelError::field(
+            origin,
+            "overrides",
+            format!("{o:?}"),
+            "no overrides file in a rig parsed from text (load the rig file to include it)",
+        ));
+    }
     validate::build(raw, text, origin, db)
 }
 

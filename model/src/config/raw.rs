@@ -8,6 +8,8 @@ pub struct RawRig {
     pub name: String,
     /// Parameter database, relative to the rig file.
     pub params: String,
+    /// Calibrated values merged over the picks (`super::overrides`), relative to the rig file.
+    pub overrides: Option<String>,
     pub mounting: String,
     pub fidelity: RawFidelity,
     pub payload: RawPayload,
@@ -66,6 +68,10 @@ pub struct RawGauge {
     pub sensor: toml::Value,
     /// Distance from the clamp, m.
     pub position: f64,
+    /// Reading per µstrain at the gauge (a calibration; default 1).
+    pub scale: Option<f64>,
+    /// Reading at zero strain, µstrain (a calibration; default 0).
+    pub offset: Option<f64>,
 }
 
 /// One number for every joint, or one per joint.

@@ -339,9 +339,27 @@ pub(super) fn build(raw: RawRig, text: &str, file: &Path, db: &ParamDb) -> Resul
                 p,
                 &format!("a distance from the clamp in (0, L = {}] m", b.length),
             )?;
+            let scale = raw_g.scale.unwrap_or(1.0);
+            check(
+                scale.is_finite() && scale > 0.0,
+                f,
+                &format!("{at_g}.scale"),
+                scale,
+                "a reading per µstrain > 0 (1 as catalogued)",
+            )?;
+            let offset = raw_g.offset.unwrap_or(0.0);
+            check(
+                offset.is_finite(),
+                f,
+                &format!("{at_g}.offset"),
+                offset,
+                "a finite reading at zero strain, µstrain",
+            )?;
             gauges.push(StrainGauge {
                 sensor: s,
                 position: p,
+                scale,
+                offset,
             });
         }
         links.push(Link {

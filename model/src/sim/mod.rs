@@ -97,6 +97,7 @@ pub struct SimRig {
     c_tip: Vec<f64>,
     signals: Vec<Signal>,
     gain: Vec<f64>,
+    offset: Vec<f64>,
     noise: Vec<f64>,
     adc_lo: Vec<f64>,
     adc_hi: Vec<f64>,
@@ -183,6 +184,7 @@ impl SimRig {
             c_tip,
             signals: sensors::measurement_signals(rig),
             gain,
+            offset: sensors::measurement_offsets(rig),
             noise: sens.iter().map(|s| s.noise_std).collect(),
             adc_lo,
             adc_hi,
@@ -242,7 +244,7 @@ impl SimRig {
         for (i, out) in y.iter_mut().enumerate().take(self.gain.len()) {
             let row = &self.c_m[i * ns..(i + 1) * ns];
             let clean: f64 = row.iter().zip(&self.x).map(|(c, x)| c * x).sum();
-            let v = clean + self.noise[i] * self.rng.normal();
+            let v = clean + self.offset[i] + self.noise[i] * self.rng.normal();
             let volts = quantise(
                 self.gain[i] * v,
                 self.adc_lo[i],
