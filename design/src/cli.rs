@@ -45,6 +45,8 @@ enum Command {
     Pzmap(cmd::pzmap::PzmapArgs),
     /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
     Shapes(cmd::shapes::ShapesArgs),
+    /// Fit the rig's physical parameters to excitation runs; write a calibrated overrides file.
+    Identify(cmd::identify::IdentifyArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -66,5 +68,6 @@ pub fn main() -> ExitCode {
         Command::Reduce(a) => cmd::reduce::run(a),
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
+        Command::Identify(a) => cmd::identify::run(a),
     }
 }

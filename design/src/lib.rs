@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod cli;
 pub mod cmd;
 pub mod eval;
+pub mod identify;
 pub mod lti;
 pub mod plot;
 pub mod synth;

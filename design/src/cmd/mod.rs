@@ -5,6 +5,7 @@
 pub mod bode;
 pub mod evaluate;
 pub mod example;
+pub mod identify;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
