@@ -46,6 +46,10 @@ pub struct IdentifyArgs {
     /// The overrides file to write (only for a trusted fit).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Also print the measured frequency response (H1, from the first run) from u1 to this
+    /// measurement (e.g. sg1_1) beside the catalogue's and the fitted model's.
+    #[arg(long, value_name = "CHANNEL")]
+    pub frf: Option<String>,
     /// Most Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 25)]
     pub max_iter: usize,
@@ -148,6 +152,11 @@ fn execute(args: &IdentifyArgs) -> Result<(String, bool), Failure> {
     } else if args.plot.is_some() {
         return Err(Failure::Bad("--plot needs --validate RUN".into()));
     }
+    if let Some(ch) = &args.frf {
+        let (t, j) = frf_table(&rig, &fit.rig, &runs[0], ch)?;
+        text += &t;
+        json["frf"] = j;
+    }
     let trusted = fit.untrusted.is_empty();
     if trusted {
         let header = format!(
@@ -176,4 +185,57 @@ fn execute(args: &IdentifyArgs) -> Result<(String, bool), Failure> {
         return Ok((json.to_string(), trusted));
     }
     Ok((text, trusted))
+}
+
+/// Segment of the H1 estimate: 4.096 s at 1 kHz (0.24 Hz between bins).
+const FRF_SEGMENT: usize = 4096;
+
+/// The H1 estimate from u1 to `channel` on the run against the two models, at the bins of
+/// coherence ≥ 0.9 between 0.5 and 40 Hz (every fourth, for a readable table).
+fn frf_table(
+    catalogue: &model::Rig,
+    fitted: &model::Rig,
+    e: &Experiment,
+    channel: &str,
+) -> Result<(String, serde_json::Value), Failure> {
+    let names = model::sensors::measurement_signals(catalogue);
+    let c = names
+        .iter()
+        .position(|s| s.name == channel)
+        .ok_or_else(|| Failure::Bad(format!("--frf: no measurement {channel:?} on this rig")))?;
+    let u: Vec<f64> = e.u.iter().map(|u| u[0]).collect();
+    let pts = identify::frf::h1(&u, &e.y[c], e.ts, FRF_SEGMENT, 0.5, 40.0);
+    let pts: Vec<_> = pts
+        .into_iter()
+        .filter(|p| p.coherence >= 0.9)
+        .step_by(4)
+        .collect();
+    let omega: Vec<f64> = pts.iter().map(|p| p.omega).collect();
+    let g_cat = identify::frf::model_response(catalogue, 0, c, &omega)?;
+    let g_fit = identify::frf::model_response(fitted, 0, c, &omega)?;
+    let db = |z: nalgebra::Complex<f64>| 20.0 * z.norm().log10();
+    let mut s = format!(
+        "\nmeasured frequency response u1 → {channel} (H1, coherence ≥ 0.9) against the models, dB:\n\
+         {:>9} {:>10} {:>10} {:>10} {:>6}\n",
+        "Hz", "measured", "catalogue", "fitted", "γ²"
+    );
+    for ((p, a), b) in pts.iter().zip(&g_cat).zip(&g_fit) {
+        s += &format!(
+            "{:>9.3} {:>10.2} {:>10.2} {:>10.2} {:>6.3}\n",
+            p.omega / std::f64::consts::TAU,
+            db(p.value()),
+            db(*a),
+            db(*b),
+            p.coherence
+        );
+    }
+    let j = serde_json::json!({
+        "channel": channel,
+        "hz": omega.iter().map(|w| w / std::f64::consts::TAU).collect::<Vec<_>>(),
+        "measured_db": pts.iter().map(|p| db(p.value())).collect::<Vec<_>>(),
+        "catalogue_db": g_cat.iter().map(|z| db(*z)).collect::<Vec<_>>(),
+        "fitted_db": g_fit.iter().map(|z| db(*z)).collect::<Vec<_>>(),
+        "coherence": pts.iter().map(|p| p.coherence).collect::<Vec<_>>(),
+    });
+    Ok((s, j))
 }

@@ -21,6 +21,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod frf;
 pub mod lm;
 pub mod params;
 pub mod predict;

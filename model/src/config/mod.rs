@@ -3,7 +3,9 @@
 //!
 //! A rig file names its parameter database (`params = "params.toml"`, relative to the rig file) and
 //! picks components from it by name; any pick may be a table `{ name = "…", field = value }` that
-//! overrides fields of the database entry. A top-level `[io]` table (the Comedi channel map, read by
+//! overrides fields of the database entry. `overrides = "rig-calibrated.toml"` (relative to the rig
+//! file) merges a calibration over the picks (`overrides`: what `design identify` writes). A
+//! top-level `[io]` table (the Comedi channel map, read by
 //! `rtd`) is accepted and ignored; every other unknown key is an error.
 
 mod components;
