@@ -93,6 +93,7 @@ fn every_command_of_the_guide_runs_against_the_simulated_rig() {
         "out/compare.svg",
         "out/friction.svg",
         "out/integral.svg",
+        "out/chirp-stats.json",
     ] {
         assert!(dir.0.join(f).exists(), "{f}");
     }

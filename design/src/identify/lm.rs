@@ -35,18 +35,40 @@ impl LmFit {
         self.jacobian.transpose() * &self.jacobian
     }
 
-    /// The covariance s²(JᵀJ)⁻¹, by the pseudo-inverse (a direction the data do not see gets a
-    /// huge variance instead of an error).
+    /// The covariance s²(JᵀJ)⁻¹ by the eigenvectors of the information scaled to a unit
+    /// diagonal: a direction the data do not see (an eigenvalue below 1e-12 of the largest, a
+    /// parameter the residuals do not depend on, two that enter only as a sum) gives every
+    /// parameter with a share in it an infinite variance, not the pseudo-inverse's zero.
     pub fn covariance(&self) -> DMatrix<f64> {
         let info = self.information();
         let p = info.nrows();
-        // Scale to unit diagonal first: the parameters differ by orders of magnitude.
-        let d: Vec<f64> = (0..p).map(|i| info[(i, i)].max(1e-300).sqrt()).collect();
+        let d: Vec<f64> = (0..p).map(|i| info[(i, i)].max(0.0).sqrt()).collect();
+        let dmax = d.iter().copied().fold(0.0, f64::max).max(1e-300);
+        let d: Vec<f64> = d.iter().map(|&v| v.max(1e-150 * dmax)).collect();
         let scaled = DMatrix::from_fn(p, p, |i, j| info[(i, j)] / (d[i] * d[j]));
-        let inv = scaled
-            .pseudo_inverse(1e-14)
-            .unwrap_or_else(|_| DMatrix::from_element(p, p, f64::INFINITY));
-        DMatrix::from_fn(p, p, |i, j| self.s2() * inv[(i, j)] / (d[i] * d[j]))
+        let eig = scaled.symmetric_eigen();
+        let top = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+        let mut inv = DMatrix::<f64>::zeros(p, p);
+        for (k, &lam) in eig.eigenvalues.iter().enumerate() {
+            let v = eig.eigenvectors.column(k);
+            if lam > 1e-12 * top {
+                inv += (v * v.transpose()) / lam;
+            } else {
+                for i in 0..p {
+                    if v[i].abs() > 1e-6 {
+                        inv[(i, i)] = f64::INFINITY;
+                    }
+                }
+            }
+        }
+        DMatrix::from_fn(p, p, |i, j| {
+            let c = inv[(i, j)];
+            if c.is_infinite() {
+                c
+            } else {
+                self.s2() * c / (d[i] * d[j])
+            }
+        })
     }
 }
 

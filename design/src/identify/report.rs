@@ -46,8 +46,17 @@ pub fn modal_frequencies(
         .zip(&f0)
         .enumerate()
         .map(|(k, ((name, v), (_, s)))| {
-            let g = grad.row(k);
-            let var = (g * cov * g.transpose())[(0, 0)];
+            // Σ g_i g_j C_ij over the terms that count: a parameter the frequency does not
+            // depend on adds nothing, even when its variance is unbounded.
+            let mut var = 0.0;
+            for i in 0..p {
+                for j in 0..p {
+                    let gg = grad[(k, i)] * grad[(k, j)];
+                    if gg != 0.0 {
+                        var += gg * cov[(i, j)];
+                    }
+                }
+            }
             Derived {
                 name: name.clone(),
                 start: *s,
