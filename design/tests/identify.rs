@@ -375,3 +375,68 @@ fn h1_recovers_the_response_of_a_known_system_from_noisy_data() {
         assert!(p.coherence > 0.95, "{}", p.coherence);
     }
 }
+
+#[test]
+fn levenberg_marquardt_finds_a_least_squares_fit_and_its_covariance() {
+    use design::identify::lm::levenberg_marquardt;
+    // r_k(θ) = (y_k − θ₀·exp(−θ₁·t_k))/σ, σ = 1e-3, exact data at θ = (2, 0.5): the fit lands
+    // there from afar (to what a cost change of COST_TOLERANCE resolves).
+    let t: Vec<f64> = (0..50).map(|k| k as f64 * 0.1).collect();
+    let y: Vec<f64> = t.iter().map(|t| 2.0 * (-0.5 * t).exp()).collect();
+    let f = |th: &[f64]| -> Result<Vec<f64>, ()> {
+        Ok(t.iter()
+            .zip(&y)
+            .map(|(t, y)| (y - th[0] * (-th[1] * t).exp()) / 1e-3)
+            .collect())
+    };
+    let fit = levenberg_marquardt(f, &[1.0, 1.5], &[1e-7, 1e-7], 50).unwrap();
+    let (a, b) = (fit.theta[0], fit.theta[1]);
+    assert!(
+        (a - 2.0).abs() < 1e-4 && (b - 0.5).abs() < 1e-4,
+        "{:?}",
+        fit.theta
+    );
+    // A linear model y = a + b·x with noise: the covariance is s²(XᵀX)⁻¹.
+    let x: Vec<f64> = (0..40).map(|k| k as f64 / 10.0).collect();
+    let noise: Vec<f64> = (0..40)
+        .map(|k| ((k * 7919) % 13) as f64 / 13.0 - 0.5)
+        .collect();
+    let yl: Vec<f64> = x
+        .iter()
+        .zip(&noise)
+        .map(|(x, e)| 1.0 + 0.3 * x + e)
+        .collect();
+    let g = |th: &[f64]| -> Result<Vec<f64>, ()> {
+        Ok(x.iter()
+            .zip(&yl)
+            .map(|(x, y)| y - th[0] - th[1] * x)
+            .collect())
+    };
+    let fit = levenberg_marquardt(g, &[0.0, 0.0], &[1e-6, 1e-6], 50).unwrap();
+    let n = x.len() as f64;
+    let (sx, sxx) = (x.iter().sum::<f64>(), x.iter().map(|v| v * v).sum::<f64>());
+    let det = n * sxx - sx * sx;
+    let cov = fit.covariance();
+    let s2 = fit.s2();
+    for (got, want) in [
+        (cov[(0, 0)], s2 * sxx / det),
+        (cov[(1, 1)], s2 * n / det),
+        (cov[(0, 1)], -s2 * sx / det),
+    ] {
+        assert!((got / want - 1.0).abs() < 1e-4, "{got} vs {want}");
+    }
+    // Two parameters that enter only as a sum: the data cannot tell them apart.
+    let h = |th: &[f64]| -> Result<Vec<f64>, ()> {
+        Ok(x.iter()
+            .zip(&yl)
+            .map(|(x, y)| y - (th[0] + th[1]) * x - th[2])
+            .collect())
+    };
+    let fit = levenberg_marquardt(h, &[0.1, 0.1, 0.0], &[1e-6, 1e-6, 1e-6], 50).unwrap();
+    let cov = fit.covariance();
+    assert!(
+        cov[(0, 0)].is_infinite() && cov[(1, 1)].is_infinite(),
+        "{cov}"
+    );
+    assert!(cov[(2, 2)].is_finite());
+}
