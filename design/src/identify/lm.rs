@@ -10,6 +10,10 @@
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+/// The share of a null direction (in the scaled coordinates) above which a parameter counts as
+/// undetermined.
+pub const NULL_SHARE: f64 = 1e-2;
+
 /// Result of a fit.
 #[derive(Debug, Clone)]
 pub struct LmFit {
@@ -54,8 +58,9 @@ impl LmFit {
             if lam > 1e-12 * top {
                 inv += (v * v.transpose()) / lam;
             } else {
+                // A share below 1 % is the forward differences' noise, not the direction.
                 for i in 0..p {
-                    if v[i].abs() > 1e-6 {
+                    if v[i].abs() > NULL_SHARE {
                         inv[(i, i)] = f64::INFINITY;
                     }
                 }
