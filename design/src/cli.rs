@@ -1,7 +1,7 @@
 //! The `design` command line: parse, dispatch to a `cmd` module, map errors to exit codes.
 
 use crate::cmd;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -19,6 +19,8 @@ enum Command {
     Linearize(cmd::linearize::LinearizeArgs),
     /// Metrics of a run and the pass/fail table against design goals (exit 1 if one fails).
     Evaluate(cmd::evaluate::EvaluateArgs),
+    /// A run file in another tool's format (`.mat` for MATLAB and Octave).
+    Export(cmd::export::ExportArgs),
     /// Overlay the time responses of runs in one figure (SVG or PNG).
     Plot(cmd::plot::PlotArgs),
     /// LQG synthesis over the gain schedule, stability certificate, and ctl.bin.
@@ -47,6 +49,14 @@ enum Command {
     Shapes(cmd::shapes::ShapesArgs),
     /// Fit the rig's physical parameters to excitation runs; write a calibrated overrides file.
     Identify(cmd::identify::IdentifyArgs),
+    /// A shell completion script for `design` (bash, zsh, fish, elvish, powershell).
+    Completions(cmd::shell::CompletionsArgs),
+    /// Man pages of `design` and each of its commands.
+    Man(cmd::shell::ManArgs),
+    /// The arm of a run drawn with its bending shapes and payload, as an animated GIF.
+    Animate(cmd::animate::AnimateArgs),
+    /// The main panel in the browser (runs the `panel` binary installed beside design).
+    Panel(cmd::panel::PanelArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -55,6 +65,7 @@ pub fn main() -> ExitCode {
         Command::Modes(a) => cmd::modes::run(a),
         Command::Linearize(a) => cmd::linearize::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),
+        Command::Export(a) => cmd::export::run(a),
         Command::Plot(a) => cmd::plot::run(a),
         Command::Synth(a) => cmd::synth::run(a),
         Command::Inspect(a) => cmd::inspect::run(a),
@@ -69,5 +80,9 @@ pub fn main() -> ExitCode {
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
         Command::Identify(a) => cmd::identify::run(a),
+        Command::Completions(a) => cmd::shell::completions(Cli::command(), &a),
+        Command::Man(a) => cmd::shell::man(Cli::command(), &a),
+        Command::Animate(a) => cmd::animate::run(a),
+        Command::Panel(a) => cmd::panel::run(a),
     }
 }

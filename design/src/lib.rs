@@ -1,9 +1,11 @@
 //! The offline design tool of flexarm.
 
 pub mod analysis;
+pub mod animate;
 pub mod cli;
 pub mod cmd;
 pub mod eval;
+pub mod export;
 pub mod identify;
 pub mod lti;
 pub mod plot;

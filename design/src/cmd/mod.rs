@@ -2,19 +2,23 @@
 //! prints the result (human text, or JSON with `--json`) and maps errors to exit codes
 //! (0 success, 2 bad input such as a malformed config; messages on stderr).
 
+pub mod animate;
 pub mod bode;
 pub mod evaluate;
 pub mod example;
+pub mod export;
 pub mod identify;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
+pub mod panel;
 pub mod plot;
 pub mod pzmap;
 pub mod reduce;
 pub mod report;
 pub mod robustness;
 pub mod shapes;
+pub mod shell;
 pub mod simulate;
 pub mod synth;
 pub mod tune;

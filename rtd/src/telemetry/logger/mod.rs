@@ -3,7 +3,7 @@
 //! .header()`, the same as `design simulate` writes) or, when none is published,
 //! [`RunSchema::generic`] ones, and the events beside it as JSON lines.
 //!
-//! It keeps every row it is given (issue 14): it never opens an existing file (`run.csv`
+//! It keeps every row it is given: it never opens an existing file (`run.csv`
 //! taken → `run.1.csv`, [`runfiles`]); every daemon run gets its own files ([`recorder`]);
 //! rows reach the file within 64 rows or 50 ms, and are fsynced at the end ([`linefile`]);
 //! a failed write (full disk, EIO) leaves the file at its last whole row, counts the rows
@@ -230,13 +230,7 @@ pub fn run(opts: &LogOptions, stop: &AtomicBool) -> Result<LogSummary, LogError>
         stop.load(Ordering::Relaxed) || opts.duration.is_some_and(|d| start.elapsed() >= d)
     };
     // The daemon's iceoryx2 root (FLEXARM_IOX2_ROOT), not necessarily iceoryx2's default.
-    let node = super::root::node_builder()?
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| TelemetryError::NodeCreate {
-            name: "rtd-log".into(),
-            what: format!("{e:?}"),
-        })?;
+    let node = super::root::client_node("rtd-log")?;
     let mut rec = Recorder::new(&opts.output, opts.flush, opts.schema_wait);
 
     // Find the rig and wait for its telemetry service.
