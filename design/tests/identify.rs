@@ -102,6 +102,9 @@ fn truth() -> Vec<(&'static str, f64, f64)> {
     ]
 }
 
+/// The validation run's reference (not used in the fit).
+const VALIDATE: &str = "r2r:0.5,0.55@0.5";
+
 #[test]
 fn identify_recovers_the_perturbed_rig_and_its_controller_meets_the_goals() {
     let d = Dir::new("fit");
@@ -115,13 +118,24 @@ fn identify_recovers_the_perturbed_rig_and_its_controller_meets_the_goals() {
         &d.p("ident.bin"),
     ]);
     run_lab(&d.p("ident.bin"), EXCITE, "28.5", "1", &d.p("excite.csv"));
-    run_lab(
-        &d.p("ident.bin"),
-        "seq:prbs:0.005,0.05@0.5;r2r:0.3,0.8@6",
-        "10",
+    // Validated on the move of a controller designed on the catalogue for the shipped goals
+    // (the one that fails them on the rig, below).
+    let goals = config("design-1dof.toml");
+    ok(&["synth", &rig, "--design", &goals, "-o", &d.p("cat.bin")]);
+    ok(&[
+        "simulate",
+        &lab(),
+        "--controller",
+        &d.p("cat.bin"),
+        "--reference",
+        VALIDATE,
+        "--duration",
+        "4",
+        "--seed",
         "2",
+        "-o",
         &d.p("val.csv"),
-    );
+    ]);
     let out = ok(&[
         "identify",
         &d.p("excite.csv"),
@@ -133,6 +147,16 @@ fn identify_recovers_the_perturbed_rig_and_its_controller_meets_the_goals() {
         &d.p("val.csv"),
         "--plot",
         &d.p("val.svg"),
+        "--goals",
+        &goals,
+        "--controller",
+        &d.p("cat.bin"),
+        "--reference",
+        VALIDATE,
+        "--frf",
+        "sg1_1",
+        "--frf-plot",
+        &d.p("frf.svg"),
         "-o",
         &d.p("cal.toml"),
         "--json",
@@ -199,6 +223,81 @@ fn identify_recovers_the_perturbed_rig_and_its_controller_meets_the_goals() {
     }
     assert!(std::fs::metadata(d.p("val.svg")).unwrap().len() > 1000);
 
+    // The evaluate table of the validation run beside its simulation on each model: the
+    // calibrated model predicts the measured metrics, the catalogue's does not.
+    let rows = val["evaluate"]["rows"].as_array().unwrap();
+    assert!(rows.len() >= 4, "{rows:?}");
+    let (mut off_cat, mut off_cal) = (0.0, 0.0);
+    for r in rows {
+        let v = |k: &str| r[k].as_f64();
+        if let (Some(m), Some(a), Some(b)) = (v("measured"), v("catalogue"), v("calibrated")) {
+            off_cat += (a / m).ln().abs();
+            off_cal += (b / m).ln().abs();
+        }
+    }
+    let pass = |r: &Value, k: &str| {
+        r[k].as_f64()
+            .is_some_and(|v| v <= r["bound"].as_f64().unwrap())
+    };
+    let wrong_cat = rows
+        .iter()
+        .filter(|r| pass(r, "catalogue") != pass(r, "measured"))
+        .count();
+    for r in rows {
+        assert_eq!(pass(r, "calibrated"), pass(r, "measured"), "{r}");
+    }
+    assert!(
+        wrong_cat >= 4,
+        "the catalogue mispredicts {wrong_cat} goals: {rows:?}"
+    );
+    assert!(
+        off_cal < 0.5 * off_cat,
+        "Σ|ln(model/measured)|: calibrated {off_cal}, catalogue {off_cat}: {rows:?}"
+    );
+
+    // The measured frequency response against the models: drawn as three curves (magnitude
+    // and phase) and the coherence; the fitted model is nearer the measurement where it is
+    // coherent.
+    let frf = &j["frf"];
+    assert_eq!(frf["plot"]["series"], 7, "{frf}");
+    assert_eq!(frf["plot"]["panels"], 3);
+    let svg = std::fs::read_to_string(d.p("frf.svg")).unwrap();
+    for label in ["measured H1", "catalogue", "fitted", "coherence"] {
+        assert!(svg.contains(label), "{label} not in the figure");
+    }
+    let (e_cat, e_fit) = (
+        frf["catalogue_mean_db_error"].as_f64().unwrap(),
+        frf["fitted_mean_db_error"].as_f64().unwrap(),
+    );
+    assert!(e_fit < e_cat, "fitted {e_fit} dB, catalogue {e_cat} dB");
+    // Below the first mode the linear response is the whole story: the fitted model within
+    // about a dB of the measurement. (Above it the small chirp leaves the hub in Coulomb
+    // friction, which a linearisation has not: the measurement falls below both models.)
+    let first_mode = j["modal_hz"][0]["value"].as_f64().unwrap();
+    let col = |k: &str| -> Vec<f64> {
+        frf[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (hz, gamma, m) = (col("hz"), col("coherence"), col("measured_db"));
+    let below = |model: &str| {
+        let g = col(model);
+        let e: Vec<f64> = (0..hz.len())
+            .filter(|&k| gamma[k] >= 0.9 && hz[k] < 0.9 * first_mode)
+            .map(|k| (g[k] - m[k]).abs())
+            .collect();
+        assert!(e.len() >= 5, "{} coherent bins below the mode", e.len());
+        e.iter().sum::<f64>() / e.len() as f64
+    };
+    let (below_cat, below_fit) = (below("catalogue_db"), below("fitted_db"));
+    assert!(
+        below_fit < 1.5 && below_fit < 0.6 * below_cat,
+        "below the mode: fitted {below_fit} dB, catalogue {below_cat} dB"
+    );
+
     // The rig that includes the overrides: a controller designed on it meets the shipped goals
     // on the lab rig, the catalogue's does not (same design file, same move, same plant).
     let cal_rig = std::fs::read_to_string(&rig).unwrap().replace(
@@ -209,23 +308,22 @@ fn identify_recovers_the_perturbed_rig_and_its_controller_meets_the_goals() {
         ),
     );
     std::fs::write(d.p("cal-rig.toml"), cal_rig).unwrap();
-    let goals = config("design-1dof.toml");
-    for (rig_file, name) in [(rig.as_str(), "cat"), (&d.p("cal-rig.toml"), "cal")] {
-        ok(&[
-            "synth",
-            rig_file,
-            "--design",
-            &goals,
-            "-o",
-            &d.p(&format!("{name}.bin")),
-        ]);
+    ok(&[
+        "synth",
+        &d.p("cal-rig.toml"),
+        "--design",
+        &goals,
+        "-o",
+        &d.p("cal.bin"),
+    ]);
+    for name in ["cat", "cal"] {
         ok(&[
             "simulate",
             &lab(),
             "--controller",
             &d.p(&format!("{name}.bin")),
             "--reference",
-            "r2r:0.5,0.55@0.5",
+            VALIDATE,
             "--duration",
             "4",
             "-o",

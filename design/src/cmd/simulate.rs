@@ -163,7 +163,7 @@ pub fn simulate_cmd(args: &SimulateArgs) -> Result<Simulated, Box<dyn std::error
 }
 
 /// The override must lie on the schedule's payload axis, as `rtd`'s payload command must.
-fn checked_controller_payload(art: &ctl::Artifact, kg: f64) -> Result<f64, String> {
+pub(crate) fn checked_controller_payload(art: &ctl::Artifact, kg: f64) -> Result<f64, String> {
     let Some((lo, hi)) = art.payload_range() else {
         return Err(format!(
             "--controller-payload {kg}: the controller has no payload axis to fix"

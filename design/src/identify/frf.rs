@@ -93,3 +93,61 @@ pub fn model_response(
     };
     Ok(crate::analysis::response::siso(&ss, input, output, omega))
 }
+
+/// Coherence above which an H1 bin is trusted (the table, the error measure, the figure's line).
+pub const TRUSTED_COHERENCE: f64 = 0.9;
+
+/// The measured response and the two models' at the same frequencies, for one input/output pair.
+#[derive(Debug, Clone)]
+pub struct FrfComparison {
+    pub measured: Vec<FrfPoint>,
+    pub catalogue: Vec<Complex<f64>>,
+    pub fitted: Vec<Complex<f64>>,
+}
+
+impl FrfComparison {
+    /// H1 from u[`input`] to y[`output`] of `e` (segments of `seg` samples, `f_lo`–`f_hi` Hz) and
+    /// both rigs' G(jω) at its bins.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        catalogue: &model::Rig,
+        fitted: &model::Rig,
+        e: &super::Experiment,
+        input: usize,
+        output: usize,
+        seg: usize,
+        (f_lo, f_hi): (f64, f64),
+    ) -> Result<Self, model::ModelError> {
+        let u: Vec<f64> = e.u.iter().map(|u| u[input]).collect();
+        let measured = h1(&u, &e.y[output], e.ts, seg, f_lo, f_hi);
+        let omega = self::omega(&measured);
+        Ok(FrfComparison {
+            catalogue: model_response(catalogue, input, output, &omega)?,
+            fitted: model_response(fitted, input, output, &omega)?,
+            measured,
+        })
+    }
+
+    /// The bins' frequencies, rad/s.
+    pub fn omega(&self) -> Vec<f64> {
+        omega(&self.measured)
+    }
+
+    /// Mean |20 log₁₀ |G_model / H1|| in dB over the bins of coherence ≥ [`TRUSTED_COHERENCE`]
+    /// (`None` when there is none): how far a model's magnitude is from the measurement
+    /// where the measurement can be believed.
+    pub fn mean_db_error(&self, model: &[Complex<f64>]) -> Option<f64> {
+        let errs: Vec<f64> = self
+            .measured
+            .iter()
+            .zip(model)
+            .filter(|(p, _)| p.coherence >= TRUSTED_COHERENCE)
+            .map(|(p, g)| (20.0 * (g.norm() / p.value().norm()).log10()).abs())
+            .collect();
+        (!errs.is_empty()).then(|| errs.iter().sum::<f64>() / errs.len() as f64)
+    }
+}
+
+fn omega(pts: &[FrfPoint]) -> Vec<f64> {
+    pts.iter().map(|p| p.omega).collect()
+}

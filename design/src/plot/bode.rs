@@ -1,4 +1,6 @@
-//! The Bode plot of a discrete loop, with its gain and phase margins marked.
+//! The Bode plot of a discrete loop, with its gain and phase margins marked, or of one or
+//! several open-loop responses overlaid (a legend names each), with the coherence of a
+//! measured one in a panel of its own.
 
 use super::axes::{draw_line, padded, ticks};
 use super::freq::BodeData;
@@ -10,11 +12,29 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// One response of an overlay and its legend entry.
+#[derive(Debug, Clone, Copy)]
+pub struct BodeCurve<'a> {
+    pub label: &'a str,
+    pub data: &'a BodeData,
+}
+
+/// The coherence γ² of a measured response at its frequencies (rad/s), drawn under the Bode
+/// plot with the threshold above which the estimate is trusted.
+#[derive(Debug, Clone, Copy)]
+pub struct Coherence<'a> {
+    pub omega: &'a [f64],
+    pub value: &'a [f64],
+    pub threshold: f64,
+}
+
 struct BodeFigure<'a> {
     title: &'a str,
-    data: &'a BodeData,
-    /// `None` for an open-loop plant: no margins, no 0 dB / −180° lines.
+    /// The first is the loop whose margins are marked (when there are margins).
+    curves: &'a [BodeCurve<'a>],
+    /// `None` for open-loop plants: no margins, no 0 dB / −180° lines.
     margins: Option<&'a Margins>,
+    coherence: Option<Coherence<'a>>,
 }
 
 impl Figure for BodeFigure<'_> {
@@ -22,20 +42,23 @@ impl Figure for BodeFigure<'_> {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<PlotSummary, String> {
-        let d = self.data;
+        let d = self.curves[0].data;
         let none = Margins::default();
         let m = self.margins.unwrap_or(&none);
         let plant = self.margins.is_none();
-        let (w0, w1) = (d.omega[0], d.omega[d.omega.len() - 1]);
-        let areas = root.split_evenly((2, 1));
-        let finite = |v: &[f64]| {
-            v.iter()
-                .copied()
+        let all = |f: fn(&BodeData) -> &[f64]| {
+            self.curves
+                .iter()
+                .flat_map(|c| f(c.data).iter().copied())
                 .filter(|x| x.is_finite())
                 .collect::<Vec<_>>()
         };
-        let mags = finite(&d.mag_db);
-        let phases = finite(&d.phase_deg);
+        let omegas = all(|d| &d.omega);
+        let w0 = omegas.iter().copied().fold(f64::INFINITY, f64::min);
+        let w1 = omegas.iter().copied().fold(0.0, f64::max);
+        let areas = root.split_evenly((if self.coherence.is_some() { 3 } else { 2 }, 1));
+        let mags = all(|d| &d.mag_db);
+        let phases = all(|d| &d.phase_deg);
         let range = |v: &[f64], extra: f64| {
             let lo = v.iter().copied().fold(extra, f64::min);
             let hi = v.iter().copied().fold(extra, f64::max);
@@ -64,7 +87,7 @@ impl Figure for BodeFigure<'_> {
             gm_text = String::new();
         }
         let mut series = 0;
-        for (k, area) in areas.iter().enumerate() {
+        for (k, area) in areas.iter().take(2).enumerate() {
             let (caption, ylab, lo, hi) = if k == 0 {
                 let t = if plant {
                     self.title.to_string()
@@ -93,21 +116,39 @@ impl Figure for BodeFigure<'_> {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(de)?;
-            let (ys, level, label) = match (k, plant) {
-                (0, false) => (&d.mag_db, 0.0, "L(e^jωT)"),
-                (_, false) => (&d.phase_deg, -180.0, "∠L(e^jωT)"),
-                (0, true) => (&d.mag_db, 0.0, "G(jω)"),
-                (_, true) => (&d.phase_deg, -180.0, "∠G(jω)"),
-            };
-            let pts: Vec<(f64, f64)> = d
-                .omega
-                .iter()
-                .zip(ys.iter())
-                .filter(|(_, y)| y.is_finite())
-                .map(|(w, y)| (*w, *y))
-                .collect();
-            draw_line(&mut chart, pts, style::colour(0), 2, None, label)?;
-            series += 1;
+            let level = if k == 0 { 0.0 } else { -180.0 };
+            for (i, c) in self.curves.iter().enumerate() {
+                let ys = if k == 0 {
+                    &c.data.mag_db
+                } else {
+                    &c.data.phase_deg
+                };
+                let pts: Vec<(f64, f64)> = c
+                    .data
+                    .omega
+                    .iter()
+                    .zip(ys.iter())
+                    .filter(|(_, y)| y.is_finite())
+                    .map(|(w, y)| (*w, *y))
+                    .collect();
+                let label = if k == 0 {
+                    c.label.to_string()
+                } else {
+                    format!("∠{}", c.label)
+                };
+                draw_line(
+                    &mut chart,
+                    pts,
+                    style::colour(i),
+                    2,
+                    style::pattern(i),
+                    &label,
+                )?;
+                series += 1;
+            }
+            if self.curves.len() > 1 {
+                legend(&mut chart)?;
+            }
             if plant {
                 continue;
             }
@@ -149,8 +190,76 @@ impl Figure for BodeFigure<'_> {
                     .map_err(de)?;
             }
         }
-        Ok(PlotSummary { series, panels: 2 })
+        if let (Some(c), Some(area)) = (&self.coherence, areas.get(2)) {
+            series += draw_coherence(area, c, (w0, w1))?;
+        }
+        Ok(PlotSummary {
+            series,
+            panels: areas.len(),
+        })
     }
+}
+
+fn legend<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> Result<(), String>
+where
+    X: plotters::coord::ranged1d::Ranged,
+    Y: plotters::coord::ranged1d::Ranged,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font(("sans-serif", style::FONT_SIZE - 2))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(de)
+}
+
+/// The coherence panel: γ² on [0, 1] and its threshold dashed. Returns the series drawn (1).
+fn draw_coherence<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &Coherence,
+    (w0, w1): (f64, f64),
+) -> Result<usize, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!(
+                "coherence (the measurement is trusted where γ² ≥ {})",
+                c.threshold
+            ),
+            ("sans-serif", style::CAPTION_SIZE),
+        )
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d((w0..w1).log_scale(), 0.0..1.05)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .x_desc("ω [rad/s]")
+        .y_desc("γ²")
+        .label_style(("sans-serif", style::FONT_SIZE))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)?;
+    let pts = c
+        .omega
+        .iter()
+        .copied()
+        .zip(c.value.iter().copied())
+        .collect();
+    draw_line(&mut chart, pts, style::colour(0), 2, None, "γ²")?;
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(w0, c.threshold), (w1, c.threshold)],
+            6,
+            4,
+            RGBColor(110, 110, 110).stroke_width(1),
+        ))
+        .map_err(de)?;
+    Ok(1)
 }
 
 /// The unwrapped phase at ω, interpolated linearly in log ω.
@@ -185,8 +294,12 @@ pub fn draw_bode(
     render(
         &BodeFigure {
             title,
-            data,
+            curves: &[BodeCurve {
+                label: "L(e^jωT)",
+                data,
+            }],
             margins: Some(margins),
+            coherence: None,
         },
         path,
         (style::WIDTH, 2 * style::PANEL_HEIGHT),
@@ -199,18 +312,43 @@ pub fn draw_plant_bode(
     data: &BodeData,
     path: &Path,
 ) -> Result<PlotSummary, PlotError> {
-    if data.omega.len() < 2 || !data.mag_db.iter().any(|v| v.is_finite()) {
+    draw_bode_overlay(
+        title,
+        &[BodeCurve {
+            label: "G(jω)",
+            data,
+        }],
+        None,
+        path,
+    )
+}
+
+/// Draw several open-loop responses overlaid, one colour and pattern each, named in a legend;
+/// with `coherence`, a third panel shows it (the first curve is then the measured one).
+pub fn draw_bode_overlay(
+    title: &str,
+    curves: &[BodeCurve],
+    coherence: Option<Coherence>,
+    path: &Path,
+) -> Result<PlotSummary, PlotError> {
+    if curves.is_empty()
+        || curves
+            .iter()
+            .any(|c| c.data.omega.len() < 2 || !c.data.mag_db.iter().any(|v| v.is_finite()))
+    {
         return Err(PlotError::Loop(
             "Bode plot needs at least two frequencies with a finite response".into(),
         ));
     }
+    let panels = if coherence.is_some() { 3 } else { 2 };
     render(
         &BodeFigure {
             title,
-            data,
+            curves,
             margins: None,
+            coherence,
         },
         path,
-        (style::WIDTH, 2 * style::PANEL_HEIGHT),
+        (style::WIDTH, panels * style::PANEL_HEIGHT),
     )
 }

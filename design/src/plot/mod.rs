@@ -24,7 +24,7 @@ pub mod splane;
 pub mod style;
 pub mod time;
 
-pub use bode::{draw_bode, draw_plant_bode};
+pub use bode::{BodeCurve, Coherence, draw_bode, draw_bode_overlay, draw_plant_bode};
 pub use freq::{BodeData, DiscreteLoop, bode_data, bode_from_response, log_grid, wrap_deg};
 pub use lqg::{artifact_loop, disturbance_states, lqg_loop};
 pub use margins::{Margins, closed_loop_stable, margins};

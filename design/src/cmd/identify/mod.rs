@@ -3,6 +3,9 @@
 //! overrides file a rig includes (`overrides = "…"`). Exit 0 with the file written, 1 when the
 //! fit cannot be trusted (nothing written), 2 on bad input.
 
+mod evaluate;
+mod frf;
+
 use super::{bad_input, read_run};
 use crate::identify::{self, Experiment, IdentifyOptions, Param, params};
 use clap::Args;
@@ -43,6 +46,21 @@ pub struct IdentifyArgs {
     /// Overlay of the validation run and the fitted model's prediction (.svg or .png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// With --validate: the design file whose goals the validation run is evaluated against,
+    /// beside its reference simulated under its controller on the catalogue and the calibrated
+    /// rig (needs --controller and --reference).
+    #[arg(long, value_name = "DESIGN", requires_all = ["validate", "controller", "reference"])]
+    pub goals: Option<PathBuf>,
+    /// The controller the validation run was made with (`design synth`'s artifact).
+    #[arg(long, value_name = "CTL", requires = "goals")]
+    pub controller: Option<PathBuf>,
+    /// The validation run's reference spec (as given to `design simulate` or `rtd`).
+    #[arg(long, value_name = "SPEC", requires = "goals")]
+    pub reference: Option<String>,
+    /// The payload the controller was fixed on during the validation run, kg (as given to
+    /// `design simulate --controller-payload`; default: its estimator drove it).
+    #[arg(long, value_name = "KG", requires = "goals")]
+    pub controller_payload: Option<f64>,
     /// The overrides file to write (only for a trusted fit).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -50,6 +68,10 @@ pub struct IdentifyArgs {
     /// measurement (e.g. sg1_1) beside the catalogue's and the fitted model's.
     #[arg(long, value_name = "CHANNEL")]
     pub frf: Option<String>,
+    /// Draw that comparison as a Bode plot (.svg or .png): the measured H1, the catalogue's and
+    /// the fitted model's response, and the coherence under them.
+    #[arg(long, value_name = "FILE")]
+    pub frf_plot: Option<PathBuf>,
     /// Most Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 25)]
     pub max_iter: usize,
@@ -76,7 +98,7 @@ pub fn run(args: IdentifyArgs) -> ExitCode {
     }
 }
 
-enum Failure {
+pub(crate) enum Failure {
     Untrusted(String),
     Bad(String),
 }
@@ -141,6 +163,19 @@ fn execute(args: &IdentifyArgs) -> Result<(String, bool), Failure> {
             );
         }
         json["validation"] = serde_json::json!({ "run": v, "catalogue": before, "fitted": after });
+        if let (Some(goals), Some(controller), Some(reference)) =
+            (&args.goals, &args.controller, &args.reference)
+        {
+            let setup = evaluate::Setup {
+                goals,
+                controller,
+                reference,
+                controller_payload: args.controller_payload,
+            };
+            let (rows, t) = evaluate::side_by_side(&run, &rig, &fit.rig, &setup)?;
+            text += &t;
+            json["validation"]["evaluate"] = serde_json::json!({ "goals": goals, "rows": rows });
+        }
         if let Some(plot) = &args.plot {
             let predicted = identify::report::predicted_run(&run, &fit.rig, &exp)?;
             let labels = vec!["measured".to_string(), "fitted model".to_string()];
@@ -153,9 +188,11 @@ fn execute(args: &IdentifyArgs) -> Result<(String, bool), Failure> {
         return Err(Failure::Bad("--plot needs --validate RUN".into()));
     }
     if let Some(ch) = &args.frf {
-        let (t, j) = frf_table(&rig, &fit.rig, &runs[0], ch)?;
+        let (t, j) = frf::frf_views(&rig, &fit.rig, &runs[0], ch, args.frf_plot.as_deref())?;
         text += &t;
         json["frf"] = j;
+    } else if args.frf_plot.is_some() {
+        return Err(Failure::Bad("--frf-plot needs --frf CHANNEL".into()));
     }
     let trusted = fit.untrusted.is_empty();
     if trusted {
@@ -185,57 +222,4 @@ fn execute(args: &IdentifyArgs) -> Result<(String, bool), Failure> {
         return Ok((json.to_string(), trusted));
     }
     Ok((text, trusted))
-}
-
-/// Segment of the H1 estimate: 4.096 s at 1 kHz (0.24 Hz between bins).
-const FRF_SEGMENT: usize = 4096;
-
-/// The H1 estimate from u1 to `channel` on the run against the two models, at the bins of
-/// coherence ≥ 0.9 between 0.5 and 40 Hz (every fourth, for a readable table).
-fn frf_table(
-    catalogue: &model::Rig,
-    fitted: &model::Rig,
-    e: &Experiment,
-    channel: &str,
-) -> Result<(String, serde_json::Value), Failure> {
-    let names = model::sensors::measurement_signals(catalogue);
-    let c = names
-        .iter()
-        .position(|s| s.name == channel)
-        .ok_or_else(|| Failure::Bad(format!("--frf: no measurement {channel:?} on this rig")))?;
-    let u: Vec<f64> = e.u.iter().map(|u| u[0]).collect();
-    let pts = identify::frf::h1(&u, &e.y[c], e.ts, FRF_SEGMENT, 0.5, 40.0);
-    let pts: Vec<_> = pts
-        .into_iter()
-        .filter(|p| p.coherence >= 0.9)
-        .step_by(4)
-        .collect();
-    let omega: Vec<f64> = pts.iter().map(|p| p.omega).collect();
-    let g_cat = identify::frf::model_response(catalogue, 0, c, &omega)?;
-    let g_fit = identify::frf::model_response(fitted, 0, c, &omega)?;
-    let db = |z: nalgebra::Complex<f64>| 20.0 * z.norm().log10();
-    let mut s = format!(
-        "\nmeasured frequency response u1 → {channel} (H1, coherence ≥ 0.9) against the models, dB:\n\
-         {:>9} {:>10} {:>10} {:>10} {:>6}\n",
-        "Hz", "measured", "catalogue", "fitted", "γ²"
-    );
-    for ((p, a), b) in pts.iter().zip(&g_cat).zip(&g_fit) {
-        s += &format!(
-            "{:>9.3} {:>10.2} {:>10.2} {:>10.2} {:>6.3}\n",
-            p.omega / std::f64::consts::TAU,
-            db(p.value()),
-            db(*a),
-            db(*b),
-            p.coherence
-        );
-    }
-    let j = serde_json::json!({
-        "channel": channel,
-        "hz": omega.iter().map(|w| w / std::f64::consts::TAU).collect::<Vec<_>>(),
-        "measured_db": pts.iter().map(|p| db(p.value())).collect::<Vec<_>>(),
-        "catalogue_db": g_cat.iter().map(|z| db(*z)).collect::<Vec<_>>(),
-        "fitted_db": g_fit.iter().map(|z| db(*z)).collect::<Vec<_>>(),
-        "coherence": pts.iter().map(|p| p.coherence).collect::<Vec<_>>(),
-    });
-    Ok((s, j))
 }
