@@ -15,9 +15,12 @@ use std::process::ExitCode;
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:\n  \
 design simulate configs/rig1dof-horizontal.toml --controller ctl.bin --plant-modes 3 --duration 25 \\\n      \
---reference 'seq:chirp:0.1,0.2,2,12@0.5;chirp:0.003,2,25,10@12.5' -o excite.csv\n  \
+--reference 'seq:chirp:0.05,0.2,3,10@0.5;chirp:0.0003,3,40,8@10.5' -o excite.csv\n  \
 design identify excite.csv --rig configs/rig1dof-horizontal.toml --modes 3 --validate other.csv \\\n      \
--o rig-calibrated.toml --plot validation.svg\n\n\
+-o rig-calibrated.toml --plot validation.svg --frf sg1_1 --frf-plot frf.svg\n\n\
+With --goals DESIGN --controller CTL --reference SPEC (the validation run's), the validation run\n\
+is evaluated (design evaluate's table) beside its reference simulated on the catalogue and on\n\
+the calibrated rig.\n\
 Then add `overrides = \"rig-calibrated.toml\"` to the rig file (beside `params`): design modes, synth\n\
 and simulate use the calibrated values; the database is never edited.\n\
 Parameters (--fit, comma-separated; default: all but the viscous friction, which the tacho loop's\n\
