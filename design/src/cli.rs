@@ -47,6 +47,8 @@ enum Command {
     Pzmap(cmd::pzmap::PzmapArgs),
     /// Mode shapes of each link: clamped basis functions and the arm's coupled modes.
     Shapes(cmd::shapes::ShapesArgs),
+    /// Fit the rig's physical parameters to excitation runs; write a calibrated overrides file.
+    Identify(cmd::identify::IdentifyArgs),
     /// A shell completion script for `design` (bash, zsh, fish, elvish, powershell).
     Completions(cmd::shell::CompletionsArgs),
     /// Man pages of `design` and each of its commands.
@@ -79,6 +81,7 @@ pub fn main() -> ExitCode {
         Command::Reduce(a) => cmd::reduce::run(a),
         Command::Pzmap(a) => cmd::pzmap::run(a),
         Command::Shapes(a) => cmd::shapes::run(a),
+        Command::Identify(a) => cmd::identify::run(a),
         Command::Completions(a) => cmd::shell::completions(Cli::command(), &a),
         Command::Man(a) => cmd::shell::man(Cli::command(), &a),
         Command::Animate(a) => cmd::animate::run(a),

@@ -6,6 +6,7 @@ pub mod cli;
 pub mod cmd;
 pub mod eval;
 pub mod export;
+pub mod identify;
 pub mod lti;
 pub mod plot;
 pub mod synth;

@@ -7,6 +7,7 @@ pub mod bode;
 pub mod evaluate;
 pub mod example;
 pub mod export;
+pub mod identify;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
