@@ -234,6 +234,11 @@ fn every_help_example_runs() {
     for (k, text) in texts.iter().enumerate() {
         let own = fresh_copy(dir, k);
         for line in examples(text) {
+            if line.starts_with("design replay") {
+                // Replay needs a run logged by rtd-log from rtd (not a simulated one): its
+                // examples run in tests/replay.rs on such runs of every shipped rig.
+                continue;
+            }
             if line.starts_with("design panel") {
                 serves(&own, &line);
             } else {

@@ -220,13 +220,15 @@ fn samples_during_the_wait_for_the_header_are_kept() {
     assert_eq!(RunCsv::read(&run.csv).unwrap().len(), n as usize);
 }
 
+/// No daemon during the whole --duration: the files say so (a header, an empty summary) and
+/// the exit status too (1: nothing was logged), so that a script cannot take it for a run.
 #[test]
-fn duration_without_daemon_leaves_a_header_and_an_empty_summary() {
+fn duration_without_daemon_leaves_a_header_an_empty_summary_and_fails() {
     let rig = unique_rig("nolog");
     let mut run = spawn_logger(&rig, &["--duration", "0.3"]);
     let t0 = std::time::Instant::now();
     let status = run.child.wait().unwrap();
-    assert!(status.success());
+    assert_eq!(status.code(), Some(1));
     assert!(t0.elapsed() < Duration::from_secs(3));
     let text = std::fs::read_to_string(&run.csv).unwrap();
     assert_eq!(text.lines().count(), 1, "header only: {text}");
