@@ -4,42 +4,20 @@
 //! same columns, units and values.
 
 use design::run::Run;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
-struct Scratch(PathBuf);
+#[path = "support/cli.rs"]
+mod cli;
 
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn design(dir: &Path, args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_design"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "design {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use cli::{Scratch, design_ok, root};
 
 /// A 1 s simulated run of the shipped 1DOF design, in a scratch directory.
 fn simulated_run() -> (Scratch, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("design-handoff-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let scratch = Scratch(dir.clone());
+    let scratch = Scratch::new("handoff");
+    let dir = scratch.0.clone();
     let cfg = |f: &str| root().join("configs").join(f).display().to_string();
-    design(
+    design_ok(
         &dir,
         &[
             "synth",
@@ -50,7 +28,7 @@ fn simulated_run() -> (Scratch, PathBuf) {
             "ctl.bin",
         ],
     );
-    design(
+    design_ok(
         &dir,
         &[
             "simulate",
@@ -118,7 +96,7 @@ fn pandas_reads_every_column_with_its_unit_bit_for_bit() {
 #[test]
 fn the_mat_file_holds_the_runs_columns_units_and_values() {
     let (scratch, csv) = simulated_run();
-    design(&scratch.0, &["export", "run.csv", "-o", "run.mat"]);
+    design_ok(&scratch.0, &["export", "run.csv", "-o", "run.mat"]);
     let run = Run::read(&csv).unwrap();
     let mat = scratch.0.join("run.mat").display().to_string();
     let lines = python(&format!(

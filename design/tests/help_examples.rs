@@ -6,6 +6,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "support/cli.rs"]
+mod cli;
+
+use cli::Scratch;
+
 fn design() -> &'static str {
     env!("CARGO_BIN_EXE_design")
 }
@@ -70,22 +75,11 @@ fn examples(text: &str) -> Vec<String> {
     out
 }
 
-/// Removed when the test ends, passed or failed.
-struct Scratch(PathBuf);
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 /// A scratch directory with the repository's configs and the files the examples read.
 fn sandbox() -> Scratch {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let dir = std::env::temp_dir().join(format!("design-help-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let scratch = Scratch(dir.clone());
+    let root = cli::root();
+    let scratch = Scratch::new("help");
+    let dir = scratch.0.clone();
     // `design example` regenerates the repository's figures into docs/figures/.
     std::fs::create_dir_all(dir.join("docs/figures")).unwrap();
     std::os::unix::fs::symlink(
@@ -110,16 +104,7 @@ fn sandbox() -> Scratch {
 fn own_design(dir: &Path) -> String {
     let ss: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("ss.json")).unwrap()).unwrap();
-    let r_v: Vec<f64> = ss["measurements"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|m| match m["unit"].as_str() {
-            Some("rad") => 1e-7,
-            Some("rad/s") => 1e-5,
-            _ => 0.25,
-        })
-        .collect();
+    let r_v = cli::noise_by_unit(&ss);
     let shipped = std::fs::read_to_string(dir.join("configs/design-1dof.toml")).unwrap();
     shipped.replace("[noise]\n", &format!("[noise]\nr_v = {r_v:?}\n"))
 }
@@ -259,9 +244,8 @@ fn every_help_example_runs() {
 /// binary of this cargo build), and says where it looked when it cannot.
 #[test]
 fn the_example_finds_its_rig_outside_the_repository() {
-    let dir = std::env::temp_dir().join(format!("design-example-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scratch = Scratch(dir.clone());
+    let scratch = Scratch::new("example");
+    let dir = scratch.0.clone();
     let out = Command::new(design())
         .args(["example", "servo", "--duration", "0.5", "-o", "servo.svg"])
         .current_dir(&scratch.0)
@@ -307,8 +291,8 @@ fn completions_and_man_pages_cover_every_command() {
         .status()
         .unwrap();
     assert!(check.success(), "bash -n refused the completion script");
-    let dir = std::env::temp_dir().join(format!("design-man-{}", std::process::id()));
-    let scratch = Scratch(dir.clone());
+    let scratch = Scratch::new("man");
+    let dir = scratch.0.clone();
     let out = Command::new(design())
         .args(["man", "-o", dir.to_str().unwrap()])
         .output()

@@ -4,6 +4,9 @@ use design::synth::{Design, SynthError, UserModel, synth_model};
 use nalgebra::DMatrix;
 use std::path::PathBuf;
 
+#[path = "support/cli.rs"]
+mod cli;
+
 fn tmp(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("synth-model-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -176,20 +179,8 @@ fn missing_noise_and_uncontrollable_model_are_clear_errors() {
 /// its C_c, whose rows the reader split into positions and velocities.
 #[test]
 fn linearize_json_is_a_model_that_synth_reads() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let run = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_design"))
-            .args(args)
-            .current_dir(&root)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "design {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
-    };
+    let root = cli::root();
+    let run = |args: &[&str]| cli::design_ok(&root, args);
     let json = run(&[
         "linearize",
         "configs/rig1dof-horizontal.toml",
@@ -200,17 +191,7 @@ fn linearize_json_is_a_model_that_synth_reads() {
     let model = tmp("linearized.json", &json);
     let bin = tmp("linearized.bin", "");
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    // One noise variance per measurement, by its unit (pot, tacho, strain gauge).
-    let r_v: Vec<f64> = v["measurements"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| match s["unit"].as_str() {
-            Some("rad") => 1e-7,
-            Some("rad/s") => 1e-5,
-            _ => 0.25,
-        })
-        .collect();
+    let r_v = cli::noise_by_unit(&v);
     let design = DESIGN.replace("r_v = [1e-7, 1e-5, 0.25]", &format!("r_v = {r_v:?}"));
     run(&[
         "synth",

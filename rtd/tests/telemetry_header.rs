@@ -48,12 +48,11 @@ fn every_struct_is_covered_by_contiguous_fields() {
     assert_eq!((sample.size, sample.align), (816, 8));
 }
 
-#[test]
-fn checked_in_header_is_the_generated_one() {
-    let path = root().join("include/flexarm_telemetry.h");
-    let generated = layout::c_header();
+/// The checked-in file at `rel` is `generated` (rewritten first under `FLEXARM_BLESS`).
+fn assert_checked_in(rel: &str, generated: &str) {
+    let path = root().join(rel);
     if bless() {
-        std::fs::write(&path, &generated).unwrap();
+        std::fs::write(&path, generated).unwrap();
     }
     let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
@@ -64,17 +63,15 @@ fn checked_in_header_is_the_generated_one() {
 }
 
 #[test]
+fn checked_in_header_is_the_generated_one() {
+    assert_checked_in("include/flexarm_telemetry.h", &layout::c_header());
+}
+
+#[test]
 fn checked_in_python_types_are_the_generated_ones() {
-    let path = root().join("python/flexarm/wire.py");
-    let generated = rtd::telemetry::python_types::python_module();
-    if bless() {
-        std::fs::write(&path, &generated).unwrap();
-    }
-    let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        on_disk == generated,
-        "{} is stale: run FLEXARM_BLESS=1 cargo test -p rtd --test telemetry_header",
-        path.display()
+    assert_checked_in(
+        "python/flexarm/wire.py",
+        &rtd::telemetry::python_types::python_module(),
     );
 }
 
